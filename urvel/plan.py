@@ -1,0 +1,201 @@
+"""Resolve a validated Scenario into a Plan: the robot, goal poses and controller settings as arrays.
+
+This is where a scenario meets its robot: joint counts, frames and URDF paths are checked here, and
+every goal pose is computed once. The simulation then reads only plain arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from urvel.kinematics import (
+    Kinematics,
+    matrix_about,
+    matrix_from_axis_angle,
+    matrix_from_quat_wxyz,
+    matrix_from_rpy,
+    quat_wxyz_from_matrix,
+)
+from urvel.robots import FrameNotFound, Robot, load_robot, load_urdf_robot
+from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Scenario, ScenarioError, Weights
+
+
+@dataclass(frozen=True)
+class Event:
+    """A schedule switch, resolved: None means 'leave as it is'."""
+
+    step: int
+    goal: int | None
+    lam: float | None
+    K_position: np.ndarray | None
+    K_orientation: np.ndarray | None
+    reset: bool | None
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Everything one run needs, as plain arrays (no pydantic past this point)."""
+
+    scenario: Scenario
+    robot: Robot
+    dt_s: float
+    n_steps: int
+    q0: np.ndarray  # (nv,) [rad]
+    goal_names: tuple[str, ...]  # targets, then singular configurations
+    goal_is_singular: tuple[bool, ...]
+    goal_joints: tuple[np.ndarray | None, ...]  # the configuration a goal came from, if any
+    base_from_goal: np.ndarray  # (G, 4, 4)
+    goal_quat_wxyz: np.ndarray  # (G, 4)
+    initial_goal: int
+    events: tuple[Event, ...]  # in step order, then file order
+    lam: float
+    adaptive: tuple[float, float] | None  # (λ_max, σ threshold ε) or None for constant damping
+    K_position: np.ndarray  # (3, 3)
+    K_orientation: np.ndarray  # (3, 3)
+    scale_limit: bool  # velocity_limit: scale (else clip)
+    v_max_rad_s: np.ndarray  # (nv,)
+    reset_gain_per_s: float
+    q_reset: np.ndarray  # (nv,)
+    q_lower: np.ndarray  # (nv,)
+    q_upper: np.ndarray  # (nv,)
+    tolerance_m: float
+    tolerance_rad: float
+
+    @property
+    def nv(self) -> int:
+        return self.robot.nv
+
+
+def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:
+    spec = scenario.robot
+    if spec.model is not None:
+        return load_robot(spec.model)
+    path = Path(spec.urdf) if Path(spec.urdf).is_absolute() else base_dir / spec.urdf
+    if not path.is_file():
+        raise ScenarioError(file, "robot.urdf", f"file not found: {path}")
+    try:
+        return load_urdf_robot(path.resolve(), spec.base_frame, spec.tool_frame)
+    except FrameNotFound as exc:
+        key, _, what = str(exc).partition(": ")
+        raise ScenarioError(file, key, what) from None
+    except (ValueError, RuntimeError) as exc:
+        raise ScenarioError(file, "robot.urdf", f"cannot load: {exc}") from None
+
+
+def rotation_matrix(rot: Rotation) -> np.ndarray:
+    if rot.rpy is not None:
+        return matrix_from_rpy(*rot.rpy)
+    if rot.quaternion is not None:
+        return matrix_from_quat_wxyz(np.asarray(rot.quaternion))
+    if rot.axis_angle is not None:
+        return matrix_from_axis_angle(np.asarray(rot.axis_angle.axis), rot.axis_angle.angle)
+    if rot.matrix is not None:
+        return np.asarray(rot.matrix, dtype=float)
+    R = np.eye(3)
+    for axis, angle in rot.sequence or ():
+        R = R @ matrix_about(axis, angle)
+    return R
+
+
+def _joints(values: list[float], nv: int, file: str, key: str) -> np.ndarray:
+    if len(values) != nv:
+        raise ScenarioError(file, key, f"expected {nv} joint angles, got {len(values)}")
+    return np.asarray(values, dtype=float)
+
+
+def _per_joint(value: float | list[float] | None, default: np.ndarray, file: str, key: str) -> np.ndarray:
+    if value is None:
+        return default.copy()
+    if isinstance(value, list):
+        return _joints(value, len(default), file, key)
+    return np.full(len(default), float(value))
+
+
+def _weights(w: Weights) -> tuple[np.ndarray, np.ndarray]:
+    return w.K_position, w.K_orientation
+
+
+def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Path(".")) -> Plan:
+    """Resolve a scenario against its robot; raise ScenarioError (file, key path) on what only the robot knows."""
+    robot = build_robot(scenario, file, base_dir)
+    nv = robot.nv
+    kin = Kinematics(robot)
+
+    names, singular, joints, poses = [], [], [], []
+    for name, target in scenario.targets.items():
+        if isinstance(target, JointsTarget):
+            q = _joints(target.joints, nv, file, f"targets.{name}.joints")
+            pose = kin.pose(q)
+        elif isinstance(target, PoseTarget):
+            q, pose = None, np.eye(4)
+            pose[:3, :3] = rotation_matrix(target.rotation)
+            pose[:3, 3] = target.position
+        else:
+            assert isinstance(target, MatrixTarget)
+            q, pose = None, np.asarray(target.matrix, dtype=float)
+        names.append(name), singular.append(False), joints.append(q), poses.append(pose)
+    for name, values in scenario.singular.items():
+        q = _joints(values, nv, file, f"singular.{name}")
+        names.append(name), singular.append(True), joints.append(q), poses.append(kin.pose(q))
+    base_from_goal = np.asarray(poses)
+
+    initial = scenario.simulation.initial
+    if isinstance(initial, str):
+        q0 = joints[names.index(initial)].copy()
+    else:
+        q0 = _joints(initial, nv, file, "simulation.initial")
+
+    n_steps = scenario.n_steps
+    dt = scenario.simulation.dt
+    events = []
+    for ev in scenario.schedule:
+        K = _weights(ev.weights) if ev.weights is not None else (None, None)
+        goal = names.index(ev.target) if ev.target is not None else None
+        events.append(Event(round(ev.at / dt), goal, ev.lambda_, K[0], K[1], ev.reset))
+    events.sort(key=lambda e: e.step)  # stable: file order within a step
+
+    c = scenario.controller
+    spec = scenario.robot
+    v_max = _per_joint(spec.joint_velocity_limit, robot.velocity_limit_rad_s, file, "robot.joint_velocity_limit")
+    q_lower, q_upper = robot.position_lower_rad.copy(), robot.position_upper_rad.copy()
+    if spec.joint_position_limits is not None:
+        q_lower = _joints(spec.joint_position_limits.lower, nv, file, "robot.joint_position_limits.lower")
+        q_upper = _joints(spec.joint_position_limits.upper, nv, file, "robot.joint_position_limits.upper")
+        if np.any(q_lower >= q_upper):
+            raise ScenarioError(file, "robot.joint_position_limits", "every lower limit must be below its upper")
+    q_reset = np.zeros(nv) if c.reset_configuration is None else _joints(
+        c.reset_configuration, nv, file, "controller.reset_configuration"
+    )
+    adaptive = None
+    if not isinstance(c.damping, str):
+        adaptive = (c.damping.adaptive.lambda_max, c.damping.adaptive.sigma_threshold)
+    K_position, K_orientation = _weights(c.weights)
+    return Plan(
+        scenario=scenario,
+        robot=robot,
+        dt_s=dt,
+        n_steps=n_steps,
+        q0=q0,
+        goal_names=tuple(names),
+        goal_is_singular=tuple(singular),
+        goal_joints=tuple(joints),
+        base_from_goal=base_from_goal,
+        goal_quat_wxyz=np.array([quat_wxyz_from_matrix(T[:3, :3]) for T in base_from_goal]),
+        initial_goal=0 if scenario.targets else 0,
+        events=tuple(events),
+        lam=c.lambda_,
+        adaptive=adaptive,
+        K_position=K_position,
+        K_orientation=K_orientation,
+        scale_limit=c.velocity_limit == "scale",
+        v_max_rad_s=v_max,
+        reset_gain_per_s=c.reset_gain,
+        q_reset=q_reset,
+        q_lower=q_lower,
+        q_upper=q_upper,
+        tolerance_m=scenario.tolerance.position,
+        tolerance_rad=scenario.tolerance.orientation,
+    )
