@@ -21,7 +21,11 @@ class AngleError(ValueError):
 
 
 def _value(node: ast.AST, text: str) -> float:
-    if isinstance(node, ast.Constant) and isinstance(node.value, int | float) and not isinstance(node.value, bool):
+    if (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, int | float)
+        and not isinstance(node.value, bool)
+    ):
         return float(node.value)
     if isinstance(node, ast.Name) and node.id in ("pi", "tau"):
         return math.pi if node.id == "pi" else math.tau

@@ -22,7 +22,12 @@ def orientation_error(quat_desired: np.ndarray, quat_current: np.ndarray) -> np.
     # Written per component: elementwise ufuncs round the same whatever the batch size or memory
     # layout, so a run gives the same bits alone or stepped with others (einsum and cross do not).
     w_d, x_d, y_d, z_d = (quat_desired[..., i] for i in range(4))
-    w_c, x_c, y_c, z_c = quat_current[..., 0], -quat_current[..., 1], -quat_current[..., 2], -quat_current[..., 3]
+    w_c, x_c, y_c, z_c = (
+        quat_current[..., 0],
+        -quat_current[..., 1],
+        -quat_current[..., 2],
+        -quat_current[..., 3],
+    )
     w_e = w_d * w_c - (x_d * x_c + y_d * y_c + z_d * z_c)
     v_e = np.stack(
         [
@@ -49,7 +54,9 @@ def weighted_error(
 
     e_pos, e_ori: (..., 3); K_*: (..., 3, 3). Returns (..., 6).
     """
-    return np.concatenate([(K_position @ e_pos[..., None])[..., 0], (K_orientation @ e_ori[..., None])[..., 0]], axis=-1)
+    return np.concatenate(
+        [(K_position @ e_pos[..., None])[..., 0], (K_orientation @ e_ori[..., None])[..., 0]], axis=-1
+    )
 
 
 class DLSResult(NamedTuple):

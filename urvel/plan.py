@@ -159,15 +159,21 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
 
     c = scenario.controller
     spec = scenario.robot
-    v_max = _per_joint(spec.joint_velocity_limit, robot.velocity_limit_rad_s, file, "robot.joint_velocity_limit")
+    v_max = _per_joint(
+        spec.joint_velocity_limit, robot.velocity_limit_rad_s, file, "robot.joint_velocity_limit"
+    )
     q_lower, q_upper = robot.position_lower_rad.copy(), robot.position_upper_rad.copy()
     if spec.joint_position_limits is not None:
         q_lower = _joints(spec.joint_position_limits.lower, nv, file, "robot.joint_position_limits.lower")
         q_upper = _joints(spec.joint_position_limits.upper, nv, file, "robot.joint_position_limits.upper")
         if np.any(q_lower >= q_upper):
-            raise ScenarioError(file, "robot.joint_position_limits", "every lower limit must be below its upper")
-    q_reset = np.zeros(nv) if c.reset_configuration is None else _joints(
-        c.reset_configuration, nv, file, "controller.reset_configuration"
+            raise ScenarioError(
+                file, "robot.joint_position_limits", "every lower limit must be below its upper"
+            )
+    q_reset = (
+        np.zeros(nv)
+        if c.reset_configuration is None
+        else _joints(c.reset_configuration, nv, file, "controller.reset_configuration")
     )
     adaptive = None
     if not isinstance(c.damping, str):

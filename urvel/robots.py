@@ -29,7 +29,14 @@ JOINT_NAMES = (
     "wrist_3_joint",
 )
 # ROS link names: the child link of each joint.
-LINK_NAMES = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link")
+LINK_NAMES = (
+    "shoulder_link",
+    "upper_arm_link",
+    "forearm_link",
+    "wrist_1_link",
+    "wrist_2_link",
+    "wrist_3_link",
+)
 DH_ALPHA_RAD = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 
 
@@ -79,9 +86,24 @@ _SPEED_UR10 = _deg(120, 120, 180, 180, 180, 180)
 _SPEED_UR20 = _deg(120, 120, 150, 210, 210, 210)
 
 REGISTRY: dict[str, Entry] = {
-    "ur3": Entry("example-robot-data", DH(0.1519, -0.24365, -0.21325, 0.11235, 0.08535, 0.0819), _SPEED_UR3, "ur3_robot.urdf"),
-    "ur5": Entry("example-robot-data", DH(0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823), _SPEED_UR5, "ur5_robot.urdf"),
-    "ur10": Entry("example-robot-data", DH(0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922), _SPEED_UR10, "ur10_robot.urdf"),
+    "ur3": Entry(
+        "example-robot-data",
+        DH(0.1519, -0.24365, -0.21325, 0.11235, 0.08535, 0.0819),
+        _SPEED_UR3,
+        "ur3_robot.urdf",
+    ),
+    "ur5": Entry(
+        "example-robot-data",
+        DH(0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823),
+        _SPEED_UR5,
+        "ur5_robot.urdf",
+    ),
+    "ur10": Entry(
+        "example-robot-data",
+        DH(0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922),
+        _SPEED_UR10,
+        "ur10_robot.urdf",
+    ),
     "ur3e": Entry("dh", DH(0.15185, -0.24355, -0.2132, 0.13105, 0.08535, 0.0921), _SPEED_UR3),
     "ur5e": Entry("dh", DH(0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996), _SPEED_UR5),
     "ur10e": Entry("dh", DH(0.1807, -0.6127, -0.57155, 0.17415, 0.11985, 0.11655), _SPEED_UR10),
@@ -201,9 +223,13 @@ def _finish(
     base_id = _frame_id(model, base_frame, "robot.base_frame")
     tool_id = _frame_id(model, tool_frame, "robot.tool_frame")
     if model.nq != model.nv:
-        raise ValueError(f"robot: {name}: continuous or multi-DoF joints are not supported (nq={model.nq}, nv={model.nv})")
+        raise ValueError(
+            f"robot: {name}: continuous or multi-DoF joints are not supported (nq={model.nq}, nv={model.nv})"
+        )
     if model.frames[base_id].parentJoint != 0:
-        raise ValueError(f"robot.base_frame: {base_frame!r} moves with the joints; it must be fixed to the root")
+        raise ValueError(
+            f"robot.base_frame: {base_frame!r} moves with the joints; it must be fixed to the root"
+        )
     if velocity_limit_rad_s is None:
         velocity_limit_rad_s = np.array(model.upperVelocityLimit, dtype=float)
     model.upperVelocityLimit = np.asarray(velocity_limit_rad_s, dtype=float).copy()

@@ -93,9 +93,15 @@ class Rotation(Strict):
 
     @model_validator(mode="after")
     def _one_form(self) -> Rotation:
-        given = [k for k in ("rpy", "quaternion", "axis_angle", "matrix", "sequence") if getattr(self, k) is not None]
+        given = [
+            k
+            for k in ("rpy", "quaternion", "axis_angle", "matrix", "sequence")
+            if getattr(self, k) is not None
+        ]
         if len(given) != 1:
-            raise ValueError(f"give exactly one of rpy, quaternion, axis_angle, matrix, sequence (got {given or 'none'})")
+            raise ValueError(
+                f"give exactly one of rpy, quaternion, axis_angle, matrix, sequence (got {given or 'none'})"
+            )
         if self.quaternion is not None and abs(np.linalg.norm(self.quaternion) - 1.0) > 1e-6:
             raise ValueError(f"quaternion must be unit to 1e-6 (norm {np.linalg.norm(self.quaternion):.9g})")
         if self.matrix is not None:
@@ -132,7 +138,9 @@ def _target_form(data: Any) -> str:
 
 # The form is chosen by its keys, so an error names the form the user meant.
 Target = Annotated[
-    Annotated[JointsTarget, Tag("Joints")] | Annotated[PoseTarget, Tag("Pose")] | Annotated[MatrixTarget, Tag("Matrix")],
+    Annotated[JointsTarget, Tag("Joints")]
+    | Annotated[PoseTarget, Tag("Pose")]
+    | Annotated[MatrixTarget, Tag("Matrix")],
     Discriminator(_target_form),
 ]
 
@@ -173,7 +181,9 @@ class RobotSpec(Strict):
 class Simulation(Strict):
     dt: Positive = 0.002  # [s]
     duration: Positive = 30.0  # [s]
-    initial: Joints | str = Field(default_factory=lambda: [0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
+    initial: Joints | str = Field(
+        default_factory=lambda: [0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0]
+    )
 
 
 class Adaptive(Strict):
@@ -266,9 +276,13 @@ class Scenario(Strict):
         names = self.goal_names
         for i, event in enumerate(self.schedule):
             if event.target is not None and event.target not in names:
-                raise _Located(("schedule", i, "target"), f"unknown target {event.target!r} (known: {', '.join(names)})")
+                raise _Located(
+                    ("schedule", i, "target"), f"unknown target {event.target!r} (known: {', '.join(names)})"
+                )
             if round(event.at / self.simulation.dt) >= self.n_steps:
-                raise _Located(("schedule", i, "at"), f"{event.at} s is beyond the duration {self.simulation.duration} s")
+                raise _Located(
+                    ("schedule", i, "at"), f"{event.at} s is beyond the duration {self.simulation.duration} s"
+                )
         initial = self.simulation.initial
         if isinstance(initial, str):
             ok = initial in self.singular or isinstance(self.targets.get(initial), JointsTarget)
@@ -317,7 +331,9 @@ _Loader.add_implicit_resolver(
 )
 
 
-_UNION_MEMBER = re.compile(r"^(.*\[.*|str|float|int|bool|constrained-\w+|function-\w+|Joints|Pose|Matrix|AdaptiveDamping)$")
+_UNION_MEMBER = re.compile(
+    r"^(.*\[.*|str|float|int|bool|constrained-\w+|function-\w+|Joints|Pose|Matrix|AdaptiveDamping)$"
+)
 
 
 def _key_path(loc: tuple[str | int, ...]) -> str:

@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 from typing import Protocol
 
-from urvel.plan import Plan
 from urvel.streams import Chunk, Final
 
 

@@ -1,0 +1,1 @@
+../urvel/data/exercise_5_4.yaml

@@ -1,0 +1,130 @@
+"""The urvel command line: each command parses, delegates, and turns known failures into exit codes.
+
+Exit codes (SPEC §5): 0 ok; 1 a run failed (I/O, divergence); 2 bad input; 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from functools import wraps
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from urvel.runner import RunError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Task-space velocity control of Universal Robots arms: run scenarios, sweep λ and weights, "
+    "record MCAP and Rerun.",
+    pretty_exceptions_enable=False,
+)
+
+ScenarioArg = Annotated[
+    Path | None, typer.Argument(help="Scenario YAML; default: the exercise scenario shipped with urvel.")
+]
+SetOpt = Annotated[list[str] | None, typer.Option("--set", help="Override a key: path=value (repeatable).")]
+
+
+def default_scenario() -> Path:
+    """The exercise scenario shipped inside the package (configs/exercise_5_4.yaml is the same file)."""
+    return Path(str(resources.files("urvel") / "data" / "exercise_5_4.yaml"))
+
+
+def fail(message: str, code: int) -> typer.Exit:
+    typer.echo(f"error: {message}", err=True)
+    return typer.Exit(code)
+
+
+def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Bad input → one line and exit 2; a failed run → one line and exit 1. No tracebacks."""
+
+    @wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from urvel.scenario import ScenarioError
+
+        try:
+            return fn(*args, **kwargs)
+        except ScenarioError as exc:
+            raise fail(str(exc), 2) from None
+        except RunError as exc:
+            raise fail(str(exc), 1) from None
+
+    return wrapper
+
+
+def load_plan(scenario: Path | None, overrides: list[str] | None):
+    from urvel import scenario as sc
+    from urvel.plan import build_plan
+
+    path = scenario or default_scenario()
+    model, _ = sc.load(path, overrides or [])
+    return build_plan(model, str(path), path.parent)
+
+
+@app.command()
+@guarded
+def run(
+    scenario: ScenarioArg = None,
+    out: Annotated[Path | None, typer.Option(help="Run folder; default recordings/<name>/.")] = None,
+    set_: SetOpt = None,
+    mcap: Annotated[bool, typer.Option("--mcap/--no-mcap", help="Write run.mcap (ROS 2).")] = True,
+    rrd: Annotated[bool, typer.Option("--rrd/--no-rrd", help="Write run.rrd (Rerun).")] = True,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
+) -> None:
+    """Simulate one scenario and write summary.json, scenario.yaml, run.mcap and run.rrd."""
+    from urvel.runner import Outputs, run_plans
+    from urvel.tables import run_table
+
+    plan = load_plan(scenario, set_)
+    out_dir = out or Path("recordings") / plan.scenario.name
+    (result,) = run_plans([plan], [out_dir], Outputs(mcap=mcap, rrd=rrd))
+    if not quiet:
+        run_table(result.summary, out_dir)
+    if result.interrupted:
+        typer.echo(f"interrupted after {result.summary['steps']} of {plan.n_steps} steps", err=True)
+        raise typer.Exit(130)
+
+
+@app.command()
+@guarded
+def check(scenario: Annotated[Path, typer.Argument(help="Scenario YAML.")], set_: SetOpt = None) -> None:
+    """Validate a scenario; show each target's pose and warn about singular or unreachable ones."""
+    from urvel.tables import check_table
+
+    check_table(load_plan(scenario, set_))
+
+
+@app.command()
+def robots() -> None:
+    """The robot models: source, reach and limits."""
+    from urvel.tables import robots_table
+
+    robots_table()
+
+
+@app.command()
+def schema() -> None:
+    """The scenario JSON Schema, for editor completion."""
+    from urvel.scenario import Scenario
+
+    typer.echo(json.dumps(Scenario.model_json_schema(by_alias=True), indent=2))
+
+
+@app.command()
+def view(path: Annotated[Path, typer.Argument(help="A .rrd recording.")]) -> None:
+    """Open a recording in the Rerun viewer shipped with rerun-sdk."""
+    if not path.is_file():
+        raise fail(f"{path}: file not found", 2)
+    from urvel.recorders.rerun import view as open_viewer
+
+    open_viewer(path)
+
+
+def main() -> None:  # pragma: no cover - console entry for `python -m urvel`
+    sys.exit(app())

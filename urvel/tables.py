@@ -1,0 +1,130 @@
+"""Rich tables for the terminal: a run's result, a scenario check, the robot registry."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from urvel.control import manipulability
+from urvel.kinematics import Kinematics
+from urvel.plan import Plan
+from urvel.robots import REGISTRY, load_robot
+
+console = Console()
+NEAR_SINGULAR_SIGMA = 0.02  # σ_min below this at a goal configuration earns a warning
+
+
+def _s(value: float | None, unit: str = "s") -> str:
+    return "–" if value is None else f"{value:.3f} {unit}"
+
+
+def run_table(summary: dict, out_dir: Path) -> None:
+    """What a run did: each target and when it was reached, then the headline numbers."""
+    t = Table(
+        title=f"{summary['name']} on {summary['robot']}: {summary['steps']} steps", title_justify="left"
+    )
+    t.add_column("target")
+    t.add_column("active from", justify="right")
+    t.add_column("reached at", justify="right")
+    t.add_column("time to reach", justify="right")
+    for seg in summary["segments"]:
+        reached = seg["reached_s"] is not None
+        t.add_row(
+            seg["target"],
+            _s(seg["start_s"]),
+            _s(seg["reached_s"]) if reached else "[yellow]not reached[/]",
+            _s(seg["time_to_reach_s"]),
+        )
+    console.print(t)
+    m = Table(show_header=False, box=None, padding=(0, 2))
+    rows = [
+        ("final position error", f"{summary['final_position_error_m']:.3e} m"),
+        ("final orientation error", f"{summary['final_orientation_error_rad']:.3e} rad"),
+        ("peak joint speed", f"{summary['max_joint_speed_rad_s']:.3f} rad/s"),
+        ("saturated fraction", f"{summary['saturated_fraction']:.1%}"),
+        ("min manipulability w", f"{summary['min_manipulability']:.3e}"),
+        ("min w_position / w_orientation", f"{summary['min_position_manipulability']:.3e} / "
+         f"{summary['min_orientation_manipulability']:.3e}"),
+        ("min σ", f"{summary['min_sigma']:.3e}"),
+        ("pinv fallbacks, joint-limit hits", f"{summary['pinv_fallbacks']}, {summary['joint_limit_hits']}"),
+        ("wall time", f"{summary['wall_time_s']:.2f} s ({summary['steps'] / max(summary['wall_time_s'], 1e-9):,.0f} steps/s)"),
+        ("written to", str(out_dir)),
+    ]  # fmt: skip
+    for k, v in rows:
+        m.add_row(k, v)
+    console.print(m)
+
+
+def check_table(plan: Plan) -> None:
+    """Each goal's pose; σ_min where it comes from a configuration; warnings for singular or far goals."""
+    kin = Kinematics(plan.robot)
+    reach = robot_reach_m(plan.robot.name)
+    t = Table(
+        title=f"{plan.scenario.name}: {plan.robot.name}, {plan.n_steps} steps of {plan.dt_s} s",
+        title_justify="left",
+    )
+    for col in ("goal", "position [m]", "rpy [rad]", "σ_min", "note"):
+        t.add_column(col)
+    warnings = []
+    for g, name in enumerate(plan.goal_names):
+        T = plan.base_from_goal[g]
+        q = plan.goal_joints[g]
+        sigma_min = None if q is None else float(manipulability(kin.jacobian(q)).sigma[-1])
+        note = "singular (declared)" if plan.goal_is_singular[g] else ""
+        if sigma_min is not None and sigma_min < NEAR_SINGULAR_SIGMA and not plan.goal_is_singular[g]:
+            note = "[red]singular[/]" if sigma_min < 1e-6 else "[yellow]near-singular[/]"
+            warnings.append(
+                f"{name}: σ_min = {sigma_min:.2e} at its configuration ({note.split(']')[1][:-2]})"
+            )
+        if reach is not None and np.linalg.norm(T[:3, 3] - [0, 0, plan.robot.dh.d1]) > reach:
+            note = "[red]beyond reach[/]"
+            warnings.append(
+                f"{name}: {np.linalg.norm(T[:3, 3]):.3f} m from the base, beyond the reach {reach:.3f} m"
+            )
+        t.add_row(
+            name,
+            " ".join(f"{v:+.4f}" for v in T[:3, 3]),
+            " ".join(f"{v:+.4f}" for v in _rpy(T[:3, :3])),
+            "–" if sigma_min is None else f"{sigma_min:.3e}",
+            note,
+        )
+    console.print(t)
+    for w in warnings:
+        console.print(f"[yellow]warning[/]: {w}")
+    if not warnings:
+        console.print("ok: no singular or unreachable targets")
+
+
+def _rpy(R: np.ndarray) -> np.ndarray:
+    from pinocchio.rpy import matrixToRpy
+
+    return matrixToRpy(R)
+
+
+def robot_reach_m(name: str) -> float | None:
+    """An upper bound on the tool0 distance from the shoulder: the sum of the link lengths [m]."""
+    entry = REGISTRY.get(name)
+    if entry is None:
+        return None
+    d = entry.dh
+    return abs(d.a2) + abs(d.a3) + d.d4 + d.d5 + d.d6
+
+
+def robots_table() -> None:
+    t = Table(title="robots", title_justify="left")
+    for col in ("model", "source", "reach [m]", "max speed [rad/s]", "position limits [rad]"):
+        t.add_column(col)
+    for name, entry in REGISTRY.items():
+        robot = load_robot(name)
+        t.add_row(
+            name,
+            "example-robot-data URDF" if entry.source != "dh" else "DH table (FACTS.md)",
+            f"{robot_reach_m(name):.3f}",
+            " ".join(f"{v:.2f}" for v in robot.velocity_limit_rad_s),
+            " ".join(f"±{v:.2f}" for v in robot.position_upper_rad),
+        )
+    console.print(t)
+    console.print("any other arm: robot: {urdf: path, base_frame: base_link, tool_frame: tool0}")
