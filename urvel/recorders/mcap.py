@@ -24,7 +24,6 @@ from typing import BinaryIO
 
 import numpy as np
 import zstandard
-
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
@@ -432,7 +431,7 @@ class McapRecorder:
         self.plan = plan
         self.path = Path(path)
         self._tmp = temp_path(self.path)
-        self._stream = open(self._tmp, "wb")  # noqa: SIM115: closed in close/abort
+        self._stream = open(self._tmp, "wb")  # closed in close() or abort()
         self._steps = 0
         robot = plan.robot
         self._base = robot.base_frame
