@@ -92,6 +92,10 @@ def check_table(plan: Plan) -> None:
             note,
         )
     console.print(t)
+    for i, ev in enumerate(plan.scenario.schedule):
+        g = plan.goal_names.index(ev.target) if ev.target is not None else None
+        if g is not None and plan.goal_is_singular[g]:
+            warnings.append(f"schedule.{i} at {ev.at} s aims at {ev.target}, a singular configuration")
     for w in warnings:
         console.print(f"[yellow]warning[/]: {w}")
     if not warnings:
