@@ -453,9 +453,11 @@ class McapRecorder:
             for topic, kind in TOPICS.items()
         }
 
-        # Per-goal target poses [x, y, z, qx, qy, qz, qw].
-        wxyz = np.asarray(plan.goal_quat_wxyz, dtype=float).reshape(-1, 4)
-        self._goal_pose = np.concatenate([plan.base_from_goal[:, :3, 3], wxyz[:, [1, 2, 3, 0]]], axis=1)
+        # Per-goal target poses [x, y, z, qx, qy, qz, qw], w ≥ 0.
+        # The controller's own goal quaternions, so /target_pose is exactly what it tracked.
+        quat = np.asarray(plan.goal_quat_wxyz, dtype=float).reshape(-1, 4)[:, [1, 2, 3, 0]]
+        quat *= np.where(quat[:, 3:] < 0, -1.0, 1.0)
+        self._goal_pose = np.concatenate([plan.base_from_goal[:, :3, 3], quat], axis=1)
 
         self._write_static(urdf_text)
         self._build_template()

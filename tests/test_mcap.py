@@ -1,0 +1,386 @@
+"""The ROS 2 MCAP recording (SPEC §7), read back with independent tools: rosbags, mcap, mcap_ros2, rerun.
+
+Messages are decoded with rosbags' ROS 2 Humble type store (not the schemas in the file), and their
+bytes are compared with mcap_ros2's serializer fed the Humble message definitions.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2._dynamic import serialize_dynamic
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+import urvel
+from urvel.plan import build_plan
+from urvel.recorders.base import temp_path
+from urvel.recorders.mcap import McapRecorder
+from urvel.scenario import validate
+from urvel.simulate import Simulation, run_arrays
+
+HUMBLE = get_typestore(Stores.ROS2_HUMBLE)
+
+EXPECTED_TOPICS = {
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/tf_static": "tf2_msgs/msg/TFMessage",
+    "/robot_description": "std_msgs/msg/String",
+    "/tool_pose": "geometry_msgs/msg/PoseStamped",
+    "/target_pose": "geometry_msgs/msg/PoseStamped",
+    "/controller/error": "geometry_msgs/msg/TwistStamped",
+    "/controller/command": "std_msgs/msg/Float64MultiArray",
+    "/controller/manipulability": "std_msgs/msg/Float64MultiArray",
+    "/controller/singular_values": "std_msgs/msg/Float64MultiArray",
+    "/controller/damping": "std_msgs/msg/Float64",
+}
+
+DT_S = 0.002
+STEPS = 150
+
+
+def _scenario(model: str) -> dict:
+    return {
+        "robot": {"model": model, "joint_velocity_limit": 0.3},  # low, so that qd ≠ u at times
+        "simulation": {
+            "dt": DT_S,
+            "duration": STEPS * DT_S,
+            "initial": [0, "-pi/2", "pi/2", "-pi/2", "-pi/2", 0],
+        },
+        "controller": {"lambda": 0.05},
+        "targets": {
+            "t1": {"joints": [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]},
+            "t2": {"position": [0.25, 0.15, 0.30], "rotation": {"rpy": ["pi", 0, "pi/2"]}},
+        },
+        "singular": {
+            "singular_1": [0, "-pi/2", 0, "-pi/2", 0, 0],
+            "singular_2": ["pi/3", 0, 0, "-pi/2", 0, 0],
+        },
+        "schedule": [{"at": 0.0, "target": "t1"}, {"at": 0.1, "target": "t2"}, {"at": 0.2, "lambda": 0.01}],
+    }
+
+
+class Recording:
+    """A written MCAP plus the simulation it came from, decoded once."""
+
+    def __init__(self, model: str, folder: Path, chunk_bytes: int | None = None):
+        self.plan = build_plan(validate(_scenario(model), "test.yaml"))
+        self.path = folder / f"{model}.mcap"
+        recorder = McapRecorder(self.plan, self.path)
+        if chunk_bytes is not None:
+            recorder.chunk_bytes = chunk_bytes  # several MCAP chunks per simulation chunk
+        sim = Simulation([self.plan], chunk_steps=64)
+        for chunks in sim:
+            recorder.write(chunks[0])
+        recorder.close(sim.final[0])
+        (self.run,), _ = run_arrays([self.plan])  # an independent simulation of the same plan
+
+        self.raw: dict[str, list[tuple[int, bytes]]] = defaultdict(list)
+        self.msgs: dict[str, list[tuple[int, object]]] = defaultdict(list)
+        with AnyReader([self.path]) as reader:
+            self.types = {c.topic: c.msgtype for c in reader.connections}
+            self.file_msgdefs = {c.msgtype: c.msgdef.data for c in reader.connections}
+            for conn, t, raw in reader.messages():
+                self.raw[conn.topic].append((t, raw))
+                self.msgs[conn.topic].append((t, HUMBLE.deserialize_cdr(raw, conn.msgtype)))
+
+
+@pytest.fixture(scope="module", params=["ur3e", "ur5"])
+def rec(request, tmp_path_factory) -> Recording:
+    chunk_bytes = 40_000 if request.param == "ur5" else None
+    return Recording(request.param, tmp_path_factory.mktemp(request.param), chunk_bytes)
+
+
+def _t_ns(k: int) -> int:
+    return round(k * DT_S * 1e9)
+
+
+def _stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _se3(translation, rotation) -> pin.SE3:
+    return pin.XYZQUATToSE3(np.array([translation.x, translation.y, translation.z, *_xyzw(rotation)]))
+
+
+def _xyzw(q) -> list[float]:
+    return [q.x, q.y, q.z, q.w]
+
+
+def test_every_topic_has_its_type(rec):
+    """Every §7 topic is in the file with its ROS 2 type, and nothing else is."""
+    assert rec.types == EXPECTED_TOPICS
+
+
+def test_schemas_define_the_humble_types(rec):
+    """Each schema in the file parses to the same fields as ROS 2 Humble's definition of its type."""
+    for msgtype, text in rec.file_msgdefs.items():
+        ours = get_types_from_msg(text, msgtype)
+        theirs = get_types_from_msg(HUMBLE.generate_msgdef(msgtype, ros_version=2)[0], msgtype)
+        assert ours.keys() == theirs.keys()
+        for name in ours:
+            assert ours[name][1] == theirs[name][1], name  # field names and types, in order
+
+
+def test_per_step_topics_have_one_message_per_step_at_t_k(rec):
+    """Each per-step topic has one message per step, logged and stamped at t_k = k·dt in integer ns."""
+    expected = [_t_ns(k) for k in range(STEPS)]
+    for topic in EXPECTED_TOPICS:
+        if topic in ("/tf_static", "/robot_description"):
+            assert [t for t, _ in rec.msgs[topic]] == [0], topic
+            continue
+        assert [t for t, _ in rec.msgs[topic]] == expected, topic
+        if hasattr(rec.msgs[topic][0][1], "header"):
+            assert [_stamp_ns(m) for _, m in rec.msgs[topic]] == expected, topic
+
+
+def test_joint_states_equal_the_simulation(rec):
+    """/joint_states carries the joint names, q_k and qd_k of the simulation, bit for bit."""
+    msgs = [m for _, m in rec.msgs["/joint_states"]]
+    assert all(m.name == list(rec.plan.robot.joint_names) for m in msgs)
+    np.testing.assert_array_equal(np.array([m.position for m in msgs]), rec.run.q)
+    np.testing.assert_array_equal(np.array([m.velocity for m in msgs]), rec.run.qd)
+    assert all(len(m.effort) == 0 for m in msgs)
+    assert rec.run.saturated.any()  # so velocity (qd, after the limit) and command (u) differ
+
+
+def test_controller_topics_equal_the_simulation(rec):
+    """Error, command, manipulability, singular values, damping and both poses equal the simulated arrays."""
+    run, plan = rec.run, rec.plan
+    m = {topic: [msg for _, msg in rec.msgs[topic]] for topic in rec.msgs}
+    err = np.array([[*_v3(x.twist.linear), *_v3(x.twist.angular)] for x in m["/controller/error"]])
+    np.testing.assert_array_equal(err, np.concatenate([run.e_pos, run.e_ori], axis=1))
+    np.testing.assert_array_equal(np.array([x.data for x in m["/controller/command"]]), run.u)
+    manip = np.array([x.data for x in m["/controller/manipulability"]])
+    np.testing.assert_array_equal(manip, np.stack([run.w, run.w_position, run.w_orientation], axis=1))
+    np.testing.assert_array_equal(np.array([x.data for x in m["/controller/singular_values"]]), run.sigma)
+    np.testing.assert_array_equal(np.array([x.data for x in m["/controller/damping"]]), run.lam)
+    assert set(run.lam) == {0.05, 0.01}
+
+    tool = np.array([[*_v3(x.pose.position), *_xyzw(x.pose.orientation)] for x in m["/tool_pose"]])
+    np.testing.assert_array_equal(tool, run.tool_xyzquat)
+    assert all(x.header.frame_id == "base_link" for x in m["/tool_pose"] + m["/target_pose"])
+    assert all(x.pose.orientation.w >= 0 for x in m["/target_pose"])
+    for k, x in enumerate(m["/target_pose"]):
+        T = _se3(x.pose.position, x.pose.orientation).homogeneous
+        np.testing.assert_allclose(T, plan.base_from_goal[run.goal[k]], atol=1e-12)
+    assert set(run.goal) == {0, 1}  # the schedule switched targets
+
+
+def _v3(v) -> list[float]:
+    return [v.x, v.y, v.z]
+
+
+def _static_frames(rec) -> dict[str, tuple[str, pin.SE3]]:
+    ((_, msg),) = rec.msgs["/tf_static"]
+    return {
+        tf.child_frame_id: (tf.header.frame_id, _se3(tf.transform.translation, tf.transform.rotation))
+        for tf in msg.transforms
+    }
+
+
+def test_tf_chain_reproduces_the_tool_pose(rec):
+    """Chaining /tf_static and /tf from base_link to tool0 gives Pinocchio's tool0 pose to 1e-9, every step."""
+    static = _static_frames(rec)
+    for k, (_, msg) in enumerate(rec.msgs["/tf"]):
+        parent_of = dict(static)
+        for tf in msg.transforms:
+            assert tf.child_frame_id not in parent_of
+            parent_of[tf.child_frame_id] = (
+                tf.header.frame_id,
+                _se3(tf.transform.translation, tf.transform.rotation),
+            )
+        frame, base_from_tool = "tool0", pin.SE3.Identity()
+        while frame != "base_link":
+            frame, parent_from_frame = parent_of[frame]
+            base_from_tool = parent_from_frame * base_from_tool
+        expected = pin.XYZQUATToSE3(rec.run.tool_xyzquat[k])
+        np.testing.assert_allclose(base_from_tool.translation, expected.translation, atol=1e-9)
+        np.testing.assert_allclose(base_from_tool.rotation, expected.rotation, atol=1e-9)
+
+
+def test_tf_static_holds_every_goal_frame(rec):
+    """/tf_static holds base_link → every target and singular frame, at its pose."""
+    static = _static_frames(rec)
+    names = ["t1", "t2", "singular_1", "singular_2"]
+    assert list(rec.plan.goal_names) == names
+    for i, name in enumerate(names):
+        parent, T = static[name]
+        assert parent == "base_link"
+        np.testing.assert_allclose(T.homogeneous, rec.plan.base_from_goal[i], atol=1e-12)
+
+
+def test_robot_description_is_the_urdf(rec):
+    """/robot_description is the robot's URDF text, once."""
+    ((_, msg),) = rec.msgs["/robot_description"]
+    assert msg.data == rec.plan.robot.urdf_text
+    assert "<robot" in msg.data
+
+
+def test_metadata_record_holds_scenario_and_version(rec):
+    """The `urvel` metadata record holds the resolved scenario YAML and the urvel version."""
+    with open(rec.path, "rb") as f:
+        reader = make_reader(f)
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+    assert meta["urvel"]["version"] == urvel.__version__
+    scenario = yaml.safe_load(meta["urvel"]["scenario"])
+    assert scenario["simulation"]["duration"] == pytest.approx(STEPS * DT_S)
+    assert set(scenario["targets"]) == {"t1", "t2"}
+    assert meta["urvel"]["complete"] == "true"
+    assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+    assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+    assert all(c.compression == "zstd" for c in summary.chunk_indexes)
+
+
+def _expected_messages(rec, topic: str, k: int, t: int) -> dict:
+    """What topic's message at step k must hold, built from the simulation arrays."""
+    run, stamp = rec.run, {"sec": t // 1_000_000_000, "nanosec": t % 1_000_000_000}
+
+    def header(frame):
+        return {"stamp": stamp, "frame_id": frame}
+
+    def pose(p):
+        return {
+            "position": dict(zip("xyz", p[:3], strict=True)),
+            "orientation": dict(zip("xyzw", p[3:], strict=True)),
+        }
+
+    def array(values):
+        return {"layout": {"dim": [], "data_offset": 0}, "data": list(values)}
+
+    if topic == "/joint_states":
+        names = list(rec.plan.robot.joint_names)
+        return {
+            "header": header(""),
+            "name": names,
+            "position": list(run.q[k]),
+            "velocity": list(run.qd[k]),
+            "effort": [],
+        }
+    if topic == "/tool_pose":
+        return {"header": header("base_link"), "pose": pose(run.tool_xyzquat[k])}
+    if topic == "/target_pose":
+        g = run.goal[k]  # the controller's goal quaternion, sign chosen so that w ≥ 0
+        w, x, y, z = rec.plan.goal_quat_wxyz[g] * (1.0 if rec.plan.goal_quat_wxyz[g][0] >= 0 else -1.0)
+        return {"header": header("base_link"), "pose": pose([*rec.plan.base_from_goal[g][:3, 3], x, y, z, w])}
+    if topic == "/controller/error":
+        twist = {
+            "linear": dict(zip("xyz", run.e_pos[k], strict=True)),
+            "angular": dict(zip("xyz", run.e_ori[k], strict=True)),
+        }
+        return {"header": header("base_link"), "twist": twist}
+    if topic == "/controller/command":
+        return array(run.u[k])
+    if topic == "/controller/manipulability":
+        return array([run.w[k], run.w_position[k], run.w_orientation[k]])
+    if topic == "/controller/singular_values":
+        return array(run.sigma[k])
+    if topic == "/controller/damping":
+        return {"data": run.lam[k]}
+    raise KeyError(topic)
+
+
+def _humble_encoder(msgtype: str):
+    return serialize_dynamic(msgtype, HUMBLE.generate_msgdef(msgtype, ros_version=2)[0])[msgtype]
+
+
+def test_cdr_bytes_equal_mcap_ros2(rec):
+    """Every message's bytes equal mcap_ros2's serialization of the expected message (Humble definitions)."""
+    for topic, msgtype in EXPECTED_TOPICS.items():
+        encode = _humble_encoder(msgtype)
+        if topic == "/robot_description":
+            ((_, raw),) = rec.raw[topic]
+            assert raw == encode({"data": rec.plan.robot.urdf_text})
+            continue
+        if topic in ("/tf", "/tf_static"):
+            for (_, raw), (_, msg) in zip(rec.raw[topic], rec.msgs[topic], strict=True):
+                transforms = [
+                    {
+                        "header": {
+                            "stamp": {"sec": tf.header.stamp.sec, "nanosec": tf.header.stamp.nanosec},
+                            "frame_id": tf.header.frame_id,
+                        },
+                        "child_frame_id": tf.child_frame_id,
+                        "transform": {
+                            "translation": dict(zip("xyz", _v3(tf.transform.translation), strict=True)),
+                            "rotation": dict(zip("xyzw", _xyzw(tf.transform.rotation), strict=True)),
+                        },
+                    }
+                    for tf in msg.transforms
+                ]
+                assert raw == encode({"transforms": transforms}), topic
+            continue
+        for k, (t, raw) in enumerate(rec.raw[topic]):
+            assert raw == encode(_expected_messages(rec, topic, k, t)), (topic, k)
+
+
+def test_tf_moving_frames_are_the_urdf_links(rec):
+    """/tf carries one transform per moving URDF joint, parent link → child link, and /tf_static the fixed ones."""
+    (_, msg) = rec.msgs["/tf"][0]
+    pairs = [(tf.header.frame_id, tf.child_frame_id) for tf in msg.transforms]
+    assert [child for _, child in pairs] == [
+        "shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link",
+    ]  # fmt: skip
+    static = _static_frames(rec)
+    assert static["base"][0] == "base_link" and static["tool0"][0] == "wrist_3_link"
+
+
+def _rerun(*args: str, home: Path) -> subprocess.CompletedProcess:
+    exe = Path(sys.executable).with_name("rerun")
+    assert exe.exists(), f"the rerun CLI ships with rerun-sdk; not found at {exe}"
+    env = dict(os.environ, XDG_CONFIG_HOME=str(home / "config"), XDG_DATA_HOME=str(home / "data"))
+    return subprocess.run([str(exe), *args], env=env, capture_output=True, text=True, timeout=120)
+
+
+def test_rerun_mcap_check_passes(rec, tmp_path):
+    """`rerun mcap check --full` (Rerun's own MCAP reader and ROS 2 decoder) finds no issue and exits 0."""
+    _rerun("analytics", "disable", home=tmp_path)
+    result = _rerun("mcap", "check", "--full", str(rec.path), home=tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    for topic in EXPECTED_TOPICS:
+        assert topic in result.stdout
+
+
+def _plan(model: str = "ur3e"):
+    return build_plan(validate(_scenario(model), "test.yaml"))
+
+
+def test_interrupted_run_gives_a_finished_file(tmp_path):
+    """close(None) after part of a run still leaves a valid, indexed file holding the steps written."""
+    plan = _plan()
+    path = tmp_path / "run.mcap"
+    recorder = McapRecorder(plan, path)
+    first = next(iter(Simulation([plan], chunk_steps=40)))[0]
+    recorder.write(first)
+    assert not path.exists()  # only complete files appear
+    recorder.close(None)
+    with AnyReader([path]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/joint_states"] == 40 and counts["/tf_static"] == 1
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary().statistics.message_count == 2 + 9 * 40
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert meta["urvel"]["complete"] == "false" and meta["urvel"]["steps"] == "40"
+
+
+def test_abort_leaves_nothing(tmp_path):
+    """abort() removes the partial file and never creates the final one."""
+    plan = _plan()
+    path = tmp_path / "run.mcap"
+    recorder = McapRecorder(plan, path)
+    recorder.write(next(iter(Simulation([plan], chunk_steps=10)))[0])
+    recorder.abort()
+    assert not path.exists() and not temp_path(path).exists()
+    assert list(tmp_path.iterdir()) == []
