@@ -128,3 +128,49 @@ def view(path: Annotated[Path, typer.Argument(help="A .rrd recording.")]) -> Non
 
 def main() -> None:  # pragma: no cover - console entry for `python -m urvel`
     sys.exit(app())
+
+
+# --- sweeps and reports (urvel/sweep.py, urvel/report.py) ----------------------------------------------
+
+
+@app.command()
+@guarded
+def sweep(
+    axis: Annotated[str, typer.Argument(help="lambda | weights | grid | a dotted path (simulation.dt …).")],
+    scenario: ScenarioArg = None,
+    values: Annotated[
+        str | None, typer.Option(help="Comma-separated: 0,0.01,0.05 (λ), 1:0.1,1:1 (weights), ur5,ur10 …")
+    ] = None,
+    jobs: Annotated[int | None, typer.Option(min=1, help="Worker processes; default: the cores.")] = None,
+    record: Annotated[
+        bool, typer.Option("--record/--no-record", help="Write each variant's MCAP and .rrd.")
+    ] = True,
+    out: Annotated[
+        Path | None, typer.Option(help="Sweep folder; default recordings/<name>-sweep-<axis>/.")
+    ] = None,
+    set_: SetOpt = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table.")] = False,
+) -> None:
+    """Run every variant of a sweep, then write sweep.csv, figures/*.png and report.md."""
+    from urvel.report import build
+    from urvel.runner import Outputs
+    from urvel.sweep import plan_sweep, run_sweep
+
+    plan = plan_sweep(axis, scenario or default_scenario(), values, set_)
+    out_dir = out or plan.default_out
+    interrupted = run_sweep(plan, out_dir, Outputs(mcap=record, rrd=record), jobs, progress=not quiet)
+    if interrupted:
+        typer.echo("interrupted: the variants stopped early; rebuild with urvel report", err=True)
+        raise typer.Exit(130)
+    build(out_dir, table=not quiet)
+    if not quiet:
+        typer.echo(f"written to {out_dir}/ (sweep.csv, report.md, figures/)")
+
+
+@app.command()
+@guarded
+def report(folder: Annotated[Path, typer.Argument(help="A run or sweep folder.")]) -> None:
+    """Rebuild the table, sweep.csv, figures and report.md of a run or sweep folder, without re-running."""
+    from urvel.report import build
+
+    build(folder)

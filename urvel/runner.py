@@ -59,7 +59,9 @@ def prepare_dir(out_dir: Path) -> None:
 
 
 def _recorders(plan: Plan, out_dir: Path, outputs: Outputs) -> list:
-    recs = []
+    from urvel.recorders.series import SeriesRecorder  # series.npz: the decimated curves for figures
+
+    recs: list = [SeriesRecorder(plan, out_dir / "series.npz")]
     if outputs.mcap:
         from urvel.recorders.mcap import McapRecorder
 
