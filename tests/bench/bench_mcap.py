@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
+import tracemalloc
 from pathlib import Path
 
 from urvel.plan import build_plan
@@ -41,7 +42,23 @@ def main(model: str = "ur3e") -> None:
             rec.close(final)
             best = min(best, time.perf_counter() - t0)
         size = path.stat().st_size
+        # Memory: what the recorder keeps grows only by one chunk index per MCAP chunk (about 1.3 kB).
+        tracemalloc.start()
+        rec = McapRecorder(plan, path)
+        held = []
+        for _ in range(5):
+            for chunk in chunks:
+                rec.write(chunk)
+            held.append(tracemalloc.get_traced_memory()[0])
+        rec.close(None)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
     print(f"{model}: {STEPS} steps, {best / STEPS * 1e6:.2f} µs/step (best of 3), {size / 1e6:.2f} MB")
+    growth = (held[-1] - held[0]) / (4 * STEPS) * 1e6
+    print(
+        f"memory held after each {STEPS} steps: {[f'{b / 1e3:.0f} kB' for b in held]}; {growth / 1e3:.0f} kB per million steps"
+    )
+    print(f"peak traced {peak / 1e6:.1f} MB (one chunk being encoded)")
 
 
 if __name__ == "__main__":

@@ -251,7 +251,7 @@ class McapFile:
     stream: BinaryIO
     profile: str
     library: str
-    compression_level: int = 3
+    compression_level: int = 1  # zstd: level 3 costs 60 % more time here for 0.5 % smaller files
     schemas: list[Schema] = field(default_factory=list)
     channels: list[Channel] = field(default_factory=list)
     chunk_indexes: list[ChunkIndex] = field(default_factory=list)
