@@ -98,6 +98,7 @@ BAD = {
                   "s.yaml: targets.t1.joints.0: cannot parse angle 'pi/x' (use numbers, pi, + - * / and an optional 'deg' suffix)"),
     "no eval": ("targets: {t1: {joints: ['__import__(\"os\")', 0, 0, 0, 0, 0]}}",
                 "s.yaml: targets.t1.joints.0: cannot parse angle '__import__(\"os\")' (use numbers, pi, + - * / and an optional 'deg' suffix)"),
+    "name clash": ("singular: {tool0: [0, 0, 0, 0, 0, 0]}", "s.yaml: singular.tool0: name 'tool0' is already a frame of ur3e"),
     "yaml syntax": ("controller: {lambda: [0.1}", "s.yaml: line 3, column 26: YAML syntax error: expected ',' or ']', but got '}'"),
 }  # fmt: skip
 

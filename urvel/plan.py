@@ -124,6 +124,12 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
     nv = robot.nv
     kin = Kinematics(robot)
 
+    frames = {f.name for f in robot.model.frames}
+    for section, table in (("targets", scenario.targets), ("singular", scenario.singular)):
+        for name in table:
+            if name in frames:  # it would give that frame a second parent in /tf
+                raise ScenarioError(file, f"{section}.{name}", f"name {name!r} is already a frame of {robot.name}")
+
     names, singular, joints, poses = [], [], [], []
     for name, target in scenario.targets.items():
         if isinstance(target, JointsTarget):
@@ -190,7 +196,7 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
         goal_joints=tuple(joints),
         base_from_goal=base_from_goal,
         goal_quat_wxyz=np.array([quat_wxyz_from_matrix(T[:3, :3]) for T in base_from_goal]),
-        initial_goal=0 if scenario.targets else 0,
+        initial_goal=0,  # the first target (or singular configuration) until the schedule says otherwise
         events=tuple(events),
         lam=c.lambda_,
         adaptive=adaptive,
