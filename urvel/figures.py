@@ -97,7 +97,7 @@ def _legend(fig, axes, study: Study, lines: list) -> None:
     if x is not None and len(study.runs) > MAX_LEGEND:
         import matplotlib as mpl
 
-        from urvel.report import AXIS_TITLES
+        from urvel.report import axis_title
 
         n = len(study.runs)
         cmap = mpl.colors.ListedColormap(_colors(n))
@@ -105,7 +105,7 @@ def _legend(fig, axes, study: Study, lines: list) -> None:
         cb = fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), ax=list(axes), location="right")
         ticks = np.arange(0, n, max(1, n // 8))
         cb.set_ticks(ticks, labels=[study.runs[i].axes[study.axes[0]] for i in ticks])
-        cb.set_label(AXIS_TITLES.get(study.axes[0], study.axes[0]))
+        cb.set_label(axis_title(study.axes[0]))
         return
     if len(lines) > 1:
         fig.legend(lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8)
@@ -187,7 +187,7 @@ def _limit_line(study: Study):
 
 def _metric_figure(study: Study, out: Path) -> Path:
     """Each final metric against the swept value."""
-    from urvel.report import AXIS_TITLES, segment_columns
+    from urvel.report import axis_title, segment_columns
 
     fig, axes = _figure("metrics.png", 2, 4, sharex=False)
     x_num = _numeric_axis(study)
@@ -232,7 +232,7 @@ def _metric_figure(study: Study, out: Path) -> Path:
     ax.set_title("time to reach [s] (gap: not reached)")
     if segment_columns(study):
         ax.legend(fontsize=7)
-    axis_name = " × ".join(AXIS_TITLES.get(a, a) for a in study.axes)
+    axis_name = " × ".join(axis_title(a) for a in study.axes)
     for ax in axes:
         if x_num is not None:
             positive = x_num[x_num > 0]
@@ -246,7 +246,8 @@ def _metric_figure(study: Study, out: Path) -> Path:
             ax.minorticks_off() if ax.get_xscale() != "linear" else None
         else:
             ax.set_xticks(x)
-            ax.set_xticklabels([_label(study, r) for r in study.runs], rotation=45, ha="right", fontsize=7)
+            values = [", ".join(r.axes[a] for a in study.axes) for r in study.runs]
+            ax.set_xticklabels(values, rotation=30, ha="right", fontsize=7)
         ax.set_xlabel(axis_name)
     return _save(fig, out / "metrics.png")
 

@@ -39,7 +39,7 @@ METRICS: tuple[tuple[str, str, str, str], ...] = (
     ("complete", "complete", "complete", ""),
 )
 TABLE_METRICS = METRICS[:12]
-AXIS_TITLES = {"lambda": "λ", "weights": "K_position:K_orientation"}
+AXIS_TITLES = {"lambda": "λ", "weights": "K_p:K_o"}
 
 
 @dataclass(frozen=True)
@@ -235,7 +235,12 @@ def _short(study: Study, run: RunData) -> str:
     """The variant as a reader names it: ``λ=0.05``; a single run by its folder."""
     if not study.is_sweep:
         return run.label
-    return ", ".join(f"{AXIS_TITLES.get(a, a)}={run.axes[a]}" for a in study.axes)
+    return ", ".join(f"{axis_title(a)}={run.axes[a]}" for a in study.axes)
+
+
+def axis_title(axis: str) -> str:
+    """How an axis reads in tables and figures: λ, K_position:K_orientation, or its last key (velocity_limit)."""
+    return AXIS_TITLES.get(axis, axis.split(".")[-1])
 
 
 # --- report.md -----------------------------------------------------------------------------------------
@@ -253,7 +258,7 @@ def markdown(study: Study, figures: list[tuple[str, str, str]]) -> str:
     s, sc = first.summary, first.scenario
     sim = sc.get("simulation", {})
     if study.is_sweep:
-        over = " × ".join(AXIS_TITLES.get(a, a) for a in study.axes)
+        over = " × ".join(f"`{a}`" if a not in AXIS_TITLES else AXIS_TITLES[a] for a in study.axes)
         title = f"# {s.get('name', study.folder.name)}: sweep over {over}"
         intro = (
             f"{len(study.runs)} variants of `{s.get('name')}` on {s.get('robot')}, "
@@ -311,12 +316,71 @@ def markdown(study: Study, figures: list[tuple[str, str, str]]) -> str:
         f"A target counts as reached at the first sample with ‖e_pos‖ < {tol.get('position')} m and "
         f"θ < {tol.get('orientation')} rad (outside reset).",
         "",
-        "## Figures",
-        "",
     ]
+    parts += _tolerance_section(study, segs)
+    parts += ["## Figures", ""]
     for file, caption, text in figures:
         parts += [f"### {caption}", "", text, "", f"![{caption}](figures/{file})", ""]
     return "\n".join(parts)
+
+
+def tolerance_times(run: RunData) -> list[tuple[float | None, float | None]]:
+    """Per segment: how long ‖e_pos‖ and θ each took to fall below their tolerance [s], or None.
+
+    Read from series.npz, whose points hold each bucket's largest error: a point below the tolerance
+    means every sample in it is, so the time is late by less than one point (bucket_steps·dt).
+    """
+    s = run.series
+    if s is None:
+        return []
+    t = s["t_s"]
+    out = []
+    segs = run.segments
+    for k, seg in enumerate(segs):
+        end = segs[k + 1]["start_s"] if k + 1 < len(segs) else math.inf
+        times = []
+        for key, tol in (
+            ("position_error_m", s["tolerance_m"]),
+            ("orientation_error_rad", s["tolerance_rad"]),
+        ):
+            inside = (t >= seg["start_s"]) & (t < end) & (s[key] < tol) & ~s["reset"]
+            times.append(float(t[inside][0] - seg["start_s"]) if inside.any() else None)
+        out.append((times[0], times[1]))
+    return out
+
+
+def _tolerance_section(study: Study, segs: list[tuple[int, str]]) -> list[str]:
+    if not any(r.series is not None for r in study.runs):
+        return []
+    header = ["variant", *(f"{k}. {t}: e_pos / θ" for k, t in segs)]
+    body = []
+    for run in study.runs:
+        times = dict(
+            zip(
+                ((k, x["target"]) for k, x in enumerate(run.segments, start=1)),
+                tolerance_times(run),
+                strict=False,
+            )
+        )
+        cells = []
+        for c in segs:
+            pos, ori = times.get(c, (None, None))
+            cells.append(
+                " / ".join("never" if v is None else f"{v:.2f}" for v in (pos, ori)) if c in times else "–"
+            )
+        body.append([_short(study, run), *cells])
+    bucket = next(
+        int(r.series["bucket_steps"]) * float(r.series["dt_s"]) for r in study.runs if r.series is not None
+    )
+    return [
+        "## Time for each error to fall below its tolerance [s]",
+        "",
+        "Position and orientation separately, from the decimated series (late by less than "
+        f"{bucket:.3g} s); *never*: not within that target's time.",
+        "",
+        _md_table(header, body),
+        "",
+    ]
 
 
 def build(folder: Path, table: bool = True) -> Study:

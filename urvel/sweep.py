@@ -105,8 +105,15 @@ def value_label(value: Any) -> str:
 
 
 def _flatten_label(value: Any) -> list[str]:
+    """{adaptive: {lambda_max: 0.1, sigma_threshold: 0.05}} → adaptive, 0.1, 0.05: the form, then its numbers."""
     if isinstance(value, dict):
-        return [part for k, v in value.items() for part in (str(k), *_flatten_label(v))]
+        return [part for k, v in value.items() for part in (str(k), *_leaves(v))]
+    return [value_label(value)]
+
+
+def _leaves(value: Any) -> list[str]:
+    if isinstance(value, dict):
+        return [part for v in value.values() for part in _leaves(v)]
     return [value_label(value)]
 
 
