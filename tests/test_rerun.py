@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -16,7 +17,14 @@ import rerun as rr
 from urvel.plan import Plan, build_plan
 from urvel.recorders.base import temp_path
 from urvel.recorders.links import matrix_from_xyz_quat, parse_urdf
-from urvel.recorders.rerun import ELLIPSOID_SCALE_M, RerunRecorder, manipulability_ellipsoid, recording_id
+from urvel.recorders.rerun import (
+    ELLIPSOID_SCALE_M,
+    RerunRecorder,
+    manipulability_ellipsoid,
+    recording_id,
+    view,
+)
+from urvel.robots import ur_description_dir
 from urvel.scenario import validate
 from urvel.simulate import Simulation
 from urvel.streams import Chunk, concat
@@ -330,3 +338,33 @@ def test_file_appears_only_on_close_and_abort_leaves_nothing(tmp_path):
     recorder.write(first)
     recorder.abort()
     assert not aborted.exists() and not temp_path(aborted).exists()
+
+
+def test_urdf_without_visuals_still_draws_a_robot(tmp_path):
+    """A URDF arm with nothing to draw gets a skeleton: a line per link offset and a marker per joint."""
+    text = (ur_description_dir() / "urdf" / "ur5_robot.urdf").read_text()
+    bare = tmp_path / "bare.urdf"
+    bare.write_text(re.sub(r"<(visual|collision)>.*?</\1>", "", text, flags=re.S))
+    data = scenario("ur5")
+    data["robot"] = {"urdf": str(bare)}
+    plan = build_plan(validate(data, "test.yaml"))
+    recorder = RerunRecorder(plan, tmp_path / "run.rrd")
+    recorder.write(next(iter(Simulation([plan], chunk_steps=10)))[0])
+    recorder.close(None)
+    names = entities(tmp_path / "run.rrd")
+    assert not any("visual_geometries" in e for e in names)
+    joints = {e.rsplit("/", 1)[1] for e in names if e.startswith("/robot/skeleton/joints/")}
+    assert joints == set(plan.robot.joint_names)
+    assert static_value(tmp_path / "run.rrd", "/robot/skeleton/upper_arm_link", "LineStrips3D:strips")
+
+
+def test_view_runs_this_environments_rerun_viewer(monkeypatch, tmp_path):
+    """`view` launches a rerun executable that exists here and is the SDK's own version (0.41)."""
+    calls = []
+    monkeypatch.setattr(subprocess, "call", lambda cmd: calls.append(cmd) or 0)
+    assert view(tmp_path / "run.rrd") == 0
+    (cmd,) = calls
+    assert cmd[-1] == str(tmp_path / "run.rrd")
+    env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path / "c"), "XDG_DATA_HOME": str(tmp_path / "d")}
+    version = subprocess.run([*cmd[:-1], "--version"], env=env, capture_output=True, text=True, timeout=60)
+    assert version.returncode == 0 and rr.__version__ in version.stdout

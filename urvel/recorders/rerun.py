@@ -32,7 +32,7 @@ import rerun.blueprint as rrb
 
 from urvel.plan import Plan
 from urvel.recorders.base import commit, discard, temp_path
-from urvel.recorders.links import LinkTree, parse_urdf, quat_xyzw_from_matrix
+from urvel.recorders.links import LinkTree, Visual, parse_urdf, quat_xyzw_from_matrix
 from urvel.robots import package_share_dir
 from urvel.scenario import dump
 from urvel.streams import Chunk, Final
@@ -49,6 +49,7 @@ _ELLIPSOID_RGB = (255, 140, 0)
 _ERROR_RGB = (255, 90, 200)
 
 _XYZ = ("x", "y", "z")
+_INFINITE = rr.encodings.TimeRangeBoundary.infinite()
 
 
 def series_names(joint_names: list[str]) -> dict[str, list[str]]:
@@ -190,6 +191,22 @@ class RerunRecorder:
                 content=f"/robot/{urdf.name}/collision_geometries/**"
             )
             rr.send_chunks(chunks, recording=self.rec)
+        if not any(_drawable(v, self.robot.urdf_path) for v in self.tree.visuals):
+            self._log_skeleton()
+
+    def _log_skeleton(self) -> None:
+        """For a URDF with nothing to draw (no visuals, or meshes not found): a line along every joint
+        offset and a sphere at every moving joint, so the robot is never missing from the scene."""
+        size = reach_m(self.tree)
+        for link in self.tree.links:
+            offsets = [j.xyz for j in (*self.tree.moving, *self.tree.fixed) if j.parent == link]
+            if offsets:
+                strips = [[np.zeros(3), xyz] for xyz in offsets]
+                lines = rr.LineStrips3D(strips, radii=0.012 * size, colors=[(190, 195, 200)])
+                self.rec.log(f"robot/skeleton/{link}", rr.CoordinateFrame(link), lines, static=True)
+        for j in self.tree.moving:
+            joint = rr.Points3D([[0, 0, 0]], radii=0.025 * size, colors=[(50, 115, 200)])
+            self.rec.log(f"robot/skeleton/joints/{j.name}", rr.CoordinateFrame(j.child), joint, static=True)
 
     def _log_events(self) -> None:
         """The schedule's switches as a text log, at the step where each applies."""
@@ -305,6 +322,20 @@ def manipulability_ellipsoid(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return quat_xyzw_from_matrix(U), np.sqrt(np.clip(eigval, 0.0, None))
 
 
+def _drawable(visual: Visual, urdf_path: Path | None) -> bool:
+    """Whether Rerun's URDF loader can draw this visual: a primitive, or a mesh file that exists."""
+    if visual.kind != "mesh":
+        return True
+    name = visual.mesh or ""
+    if name.startswith("package://"):
+        package_path = os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep)
+        return any((Path(root) / name.removeprefix("package://")).is_file() for root in package_path if root)
+    name = name.removeprefix("file://")
+    return (
+        Path(name) if Path(name).is_absolute() or urdf_path is None else urdf_path.parent / name
+    ).is_file()
+
+
 def reach_m(tree: LinkTree) -> float:
     """A length scale for the scene: the summed joint offsets of the URDF [m] (about 1.5× the reach)."""
     total = sum(float(np.linalg.norm(j.xyz)) for j in (*tree.moving, *tree.fixed))
@@ -329,7 +360,11 @@ def blueprint(plan: Plan, tree: LinkTree) -> rrb.Blueprint:
         # URDF primitives (a DH model's cylinders) are drawn as wireframes unless told otherwise.
         defaults=[rr.Cylinders3D.from_fields(fill_mode=solid), rr.Boxes3D.from_fields(fill_mode=solid)],
     )
-    plot = rrb.TimeSeriesView
+    whole_run = rrb.TimeAxis(view_range=rr.encodings.TimeRange(start=_INFINITE, end=_INFINITE))
+
+    def plot(**kwargs) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(axis_x=whole_run, **kwargs)
+
     plots = rrb.Grid(
         plot(name="q [rad]", origin="/q"),
         plot(name="qd [rad/s]", origin="/qd"),
