@@ -2,16 +2,44 @@
 
 Every function takes arrays with any leading batch shape ``(...)``: one sample, or many runs stepped
 together by the simulation. Quaternions are ``[w, x, y, z]`` (scalar first, as the exercise writes them).
+
+A run must give the same bits alone or inside a batch, so the arithmetic here is chosen to round the same
+whatever the batch size or memory layout:
+- elementwise ufuncs (+ − × ÷ √) are correctly rounded, so they are written out per component, in a
+  fixed order, instead of einsum, cross or small matmuls (whose kernels pick an order by size);
+- reductions over small axes are written as explicit sums for the same reason;
+- the 6×6 linear algebra (J Jᵀ, solve, Jᵀy, SVD) runs per matrix in LAPACK/BLAS, on matrices of the same
+  layout, which gives the same bits for a batch of one or of many;
+- atan2 is libm's (``math.atan2``) everywhere: numpy's SIMD arctan2 rounds differently in the last bit,
+  and the single-run loop works on Python floats.
+``*_scalar`` functions are the same law on Python floats for one run; the simulation uses them when a run
+is stepped alone (numpy calls cost about 0.5 µs each, a float operation about 20 ns). They mirror the
+array functions operation for operation, and tests/test_fast_path.py checks the two agree bit for bit.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 THETA_EPS_RAD = 1e-10  # below this angle the orientation error is zero
 FALLBACK_RATIO = 1e-12  # eigenvalue ratio of (J Jᵀ + 2λ²I) below which DLS falls back to the SVD pinv
+# The cheap tests that rule a fallback out keep this margin from FALLBACK_RATIO, so rounding in them can
+# never decide a case that the exact eigenvalue test would decide differently.
+_SAFE_MARGIN = 10.0
+
+_atan2 = math.atan2
+_sqrt = math.sqrt
+
+
+def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Elementwise libm atan2 (see the module docstring: the same bits as the single-run path)."""
+    y, x = np.broadcast_arrays(np.asarray(y, dtype=float), np.asarray(x, dtype=float))
+    out = np.fromiter(map(_atan2, y.ravel().tolist(), x.ravel().tolist()), dtype=float, count=y.size)
+    return out.reshape(y.shape)
 
 
 def orientation_error(quat_desired: np.ndarray, quat_current: np.ndarray) -> np.ndarray:
@@ -19,32 +47,50 @@ def orientation_error(quat_desired: np.ndarray, quat_current: np.ndarray) -> np.
 
     quat_*: (..., 4) unit quaternions [w, x, y, z]. Returns (..., 3).
     """
-    # Written per component: elementwise ufuncs round the same whatever the batch size or memory
-    # layout, so a run gives the same bits alone or stepped with others (einsum and cross do not).
+    quat_desired = np.asarray(quat_desired, dtype=float)
+    quat_current = np.asarray(quat_current, dtype=float)
     w_d, x_d, y_d, z_d = (quat_desired[..., i] for i in range(4))
+    # q_c⁻¹ = [w_c, −v_c]
     w_c, x_c, y_c, z_c = (
         quat_current[..., 0],
         -quat_current[..., 1],
         -quat_current[..., 2],
         -quat_current[..., 3],
     )
-    w_e = w_d * w_c - (x_d * x_c + y_d * y_c + z_d * z_c)
-    v_e = np.stack(
-        [
-            w_d * x_c + w_c * x_d + (y_d * z_c - z_d * y_c),
-            w_d * y_c + w_c * y_d + (z_d * x_c - x_d * z_c),
-            w_d * z_c + w_c * z_d + (x_d * y_c - y_d * x_c),
-        ],
-        axis=-1,
-    )
+    w_e = w_d * w_c - ((x_d * x_c + y_d * y_c) + z_d * z_c)
+    v_x = (w_d * x_c + w_c * x_d) + (y_d * z_c - z_d * y_c)
+    v_y = (w_d * y_c + w_c * y_d) + (z_d * x_c - x_d * z_c)
+    v_z = (w_d * z_c + w_c * z_d) + (x_d * y_c - y_d * x_c)
     flip = w_e < 0  # shortest rotation: q and −q are the same orientation
     w_e = np.where(flip, -w_e, w_e)
-    v_e = np.where(flip[..., None], -v_e, v_e)
-    nv = np.sqrt(v_e[..., 0] * v_e[..., 0] + v_e[..., 1] * v_e[..., 1] + v_e[..., 2] * v_e[..., 2])
-    theta = 2.0 * np.arctan2(nv, w_e)
+    v_x, v_y, v_z = np.where(flip, -v_x, v_x), np.where(flip, -v_y, v_y), np.where(flip, -v_z, v_z)
+    nv = np.sqrt((v_x * v_x + v_y * v_y) + v_z * v_z)
+    theta = 2.0 * atan2(nv, w_e)
     small = theta < THETA_EPS_RAD
     scale = np.where(small, 0.0, theta / np.where(small, 1.0, nv))
-    return scale[..., None] * v_e
+    return np.stack([scale * v_x, scale * v_y, scale * v_z], axis=-1)
+
+
+def orientation_error_scalar(
+    w_d: float, x_d: float, y_d: float, z_d: float, w_c: float, x_c: float, y_c: float, z_c: float
+) -> tuple[float, float, float]:
+    """``orientation_error`` for one pair, on floats: desired [w, x, y, z], then current [w, x, y, z]."""
+    x_c, y_c, z_c = -x_c, -y_c, -z_c
+    w_e = w_d * w_c - ((x_d * x_c + y_d * y_c) + z_d * z_c)
+    v_x = (w_d * x_c + w_c * x_d) + (y_d * z_c - z_d * y_c)
+    v_y = (w_d * y_c + w_c * y_d) + (z_d * x_c - x_d * z_c)
+    v_z = (w_d * z_c + w_c * z_d) + (x_d * y_c - y_d * x_c)
+    if w_e < 0:
+        w_e, v_x, v_y, v_z = -w_e, -v_x, -v_y, -v_z
+    nv = _sqrt((v_x * v_x + v_y * v_y) + v_z * v_z)
+    theta = 2.0 * _atan2(nv, w_e)
+    scale = 0.0 if theta < THETA_EPS_RAD else theta / nv
+    return scale * v_x, scale * v_y, scale * v_z
+
+
+def _matvec3(K: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """K v for (..., 3, 3) and (..., 3), row i as (K_i0 v_0 + K_i1 v_1) + K_i2 v_2."""
+    return (K[..., :, 0] * v[..., 0:1] + K[..., :, 1] * v[..., 1:2]) + K[..., :, 2] * v[..., 2:3]
 
 
 def weighted_error(
@@ -54,14 +100,89 @@ def weighted_error(
 
     e_pos, e_ori: (..., 3); K_*: (..., 3, 3). Returns (..., 6).
     """
-    return np.concatenate(
-        [(K_position @ e_pos[..., None])[..., 0], (K_orientation @ e_ori[..., None])[..., 0]], axis=-1
-    )
+    e_pos, e_ori = np.asarray(e_pos, dtype=float), np.asarray(e_ori, dtype=float)
+    K_position, K_orientation = np.asarray(K_position, dtype=float), np.asarray(K_orientation, dtype=float)
+    return np.concatenate([_matvec3(K_position, e_pos), _matvec3(K_orientation, e_ori)], axis=-1)
+
+
+def weighted_error_scalar(
+    e_pos: tuple[float, float, float],
+    e_ori: tuple[float, float, float],
+    K_position: tuple[float, ...],
+    K_orientation: tuple[float, ...],
+) -> list[float]:
+    """``weighted_error`` for one sample on floats; K_* are the 9 entries, row-major."""
+    out = []
+    for (a, b, c), K in ((e_pos, K_position), (e_ori, K_orientation)):
+        out += [
+            (K[0] * a + K[1] * b) + K[2] * c,
+            (K[3] * a + K[4] * b) + K[5] * c,
+            (K[6] * a + K[7] * b) + K[8] * c,
+        ]
+    return out
 
 
 class DLSResult(NamedTuple):
     u: np.ndarray  # (..., nv) joint command [rad/s]
     fallback: np.ndarray  # (...,) bool: the SVD pseudoinverse was used
+
+
+_EYE: dict[int, np.ndarray] = {}
+
+
+def eye(n: int) -> np.ndarray:
+    """A cached, read-only identity matrix."""
+    I = _EYE.get(n)
+    if I is None:
+        I = _EYE[n] = np.eye(n)
+        I.flags.writeable = False
+    return I
+
+
+def damped_gram(J: np.ndarray, damping: np.ndarray | float) -> np.ndarray:
+    """A = J Jᵀ + 2λ² I, with ``damping`` = 2λ² of shape (...,) or a scalar. J: (..., 6, nv)."""
+    A = J @ np.swapaxes(J, -1, -2)
+    A += np.asarray(damping, dtype=float)[..., None, None] * eye(J.shape[-2])
+    return A
+
+
+def needs_fallback_check(damping: np.ndarray | float, frob2_bound: np.ndarray | float) -> np.ndarray:
+    """False where a fallback is impossible: 2λ² alone clears the eigenvalue ratio.
+
+    The eigenvalues of A = J Jᵀ + 2λ²I lie in [2λ², ‖J‖²_F + 2λ²], so with ‖J‖²_F ≤ ``frob2_bound`` the
+    ratio is at least 2λ² / (bound + 2λ²).
+    """
+    damping = np.asarray(damping, dtype=float)
+    return damping < _SAFE_MARGIN * FALLBACK_RATIO * (frob2_bound + damping)
+
+
+def fallback_mask(A: np.ndarray, frob2: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """Where the smallest eigenvalue of A = J Jᵀ + 2λ²I is below FALLBACK_RATIO times the largest.
+
+    Two cheap tests rule most cases out first: 2λ² itself, then det(A)/tr(A)ⁿ, a lower bound of the ratio
+    (det A = Πλ_i ≤ λ_min λ_maxⁿ⁻¹ and λ_max ≤ tr A). Only the rest need the eigenvalues.
+    """
+    fallback = np.zeros(A.shape[:-2], dtype=bool)
+    maybe = needs_fallback_check(damping, frob2)
+    if not np.any(maybe):
+        return fallback
+    idx = np.flatnonzero(maybe.ravel())
+    sub = A.reshape(-1, *A.shape[-2:])[idx]
+    n = A.shape[-1]
+    with np.errstate(all="ignore"):
+        tr = np.trace(sub, axis1=-2, axis2=-1)
+        det = _umath_linalg.det(sub)
+        unsure = ~(det >= _SAFE_MARGIN * FALLBACK_RATIO * tr**n)
+    if np.any(unsure):
+        eig = np.linalg.eigvalsh(sub[unsure])
+        fallback.ravel()[idx[unsure]] = eig[..., 0] < FALLBACK_RATIO * eig[..., -1]
+    return fallback
+
+
+def solve_dls(J: np.ndarray, A: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """u = Jᵀ A⁻¹ e. J: (..., 6, nv), A: (..., 6, 6), e: (..., 6) → (..., nv)."""
+    y = _umath_linalg.solve1(A, e)
+    return (np.swapaxes(J, -1, -2) @ y[..., None])[..., 0]
 
 
 def dls(J: np.ndarray, e: np.ndarray, lam: np.ndarray | float) -> DLSResult:
@@ -72,35 +193,36 @@ def dls(J: np.ndarray, e: np.ndarray, lam: np.ndarray | float) -> DLSResult:
     gives a finite command. J: (..., 6, nv); e: (..., 6); lam: scalar or (...,).
     """
     J = np.asarray(J, dtype=float)
-    damping = 2.0 * np.square(np.asarray(lam, dtype=float))
-    A = J @ np.swapaxes(J, -1, -2)
-    A = A + damping[..., None, None] * np.eye(J.shape[-2])
-    # The eigenvalues of A lie in [2λ², ‖J‖²_F + 2λ²]: where 2λ² clears the ratio no eigen-solve is needed.
-    frob2 = np.einsum("...ij,...ij->...", J, J)
-    maybe = damping < FALLBACK_RATIO * (frob2 + damping)
-    fallback = np.zeros(J.shape[:-2], dtype=bool)
-    if np.any(maybe):
-        eig = np.linalg.eigvalsh(A[maybe])
-        fallback[maybe] = eig[..., 0] < FALLBACK_RATIO * eig[..., -1]
-    solvable = ~fallback
-    u = np.empty(J.shape[:-2] + J.shape[-1:])
-    if np.all(solvable):
-        u[...] = _solve(J, A, e)
-    else:
-        u[solvable] = _solve(J[solvable], A[solvable], e[solvable])
-        u[fallback] = (np.linalg.pinv(J[fallback], rcond=FALLBACK_RATIO) @ e[fallback][..., None])[..., 0]
+    e = np.asarray(e, dtype=float)
+    lam = np.asarray(lam, dtype=float)
+    damping = 2.0 * (lam * lam)
+    A = damped_gram(J, damping)
+    batch = np.broadcast_shapes(J.shape[:-2], e.shape[:-1], damping.shape)
+    damping = np.broadcast_to(damping, batch)
+    frob2 = np.trace(A, axis1=-2, axis2=-1) - J.shape[-2] * damping  # ‖J‖²_F, for the cheap test only
+    fallback = fallback_mask(np.broadcast_to(A, batch + A.shape[-2:]), np.broadcast_to(frob2, batch), damping)
+    if not fallback.any():
+        return DLSResult(solve_dls(J, A, e), fallback)
+    J, A, e = (np.broadcast_to(x, batch + x.shape[-n:]) for x, n in ((J, 2), (A, 2), (e, 1)))
+    u = np.empty(batch + J.shape[-1:])
+    ok = ~fallback
+    u[ok] = solve_dls(J[ok], A[ok], e[ok])
+    u[fallback] = (np.linalg.pinv(J[fallback], rcond=FALLBACK_RATIO) @ e[fallback][..., None])[..., 0]
     return DLSResult(u, fallback)
-
-
-def _solve(J: np.ndarray, A: np.ndarray, e: np.ndarray) -> np.ndarray:
-    y = np.linalg.solve(A, e[..., None])
-    return (np.swapaxes(J, -1, -2) @ y)[..., 0]
 
 
 def adaptive_lambda(sigma_min: np.ndarray, lambda_max: np.ndarray, sigma_threshold: np.ndarray) -> np.ndarray:
     """λ = λ_max·√(1 − (σ_min/ε)²) where σ_min < ε, else 0 (Chiaverini 1994)."""
     ratio = np.minimum(sigma_min / sigma_threshold, 1.0)
     return np.where(sigma_min < sigma_threshold, lambda_max * np.sqrt(1.0 - ratio * ratio), 0.0)
+
+
+def adaptive_lambda_scalar(sigma_min: float, lambda_max: float, sigma_threshold: float) -> float:
+    """``adaptive_lambda`` on floats."""
+    if not sigma_min < sigma_threshold:
+        return 0.0
+    ratio = min(sigma_min / sigma_threshold, 1.0)
+    return lambda_max * _sqrt(1.0 - ratio * ratio)
 
 
 class Limited(NamedTuple):
@@ -114,12 +236,38 @@ def limit_clip(u: np.ndarray, v_max: np.ndarray) -> Limited:
     return Limited(qd, np.any(qd != u, axis=-1))
 
 
+def limit_clip_scalar(u: list[float], v_max: list[float]) -> list[float]:
+    """``limit_clip`` on floats (max then min, as np.clip; NaN passes through as it does there)."""
+    out = []
+    for x, v in zip(u, v_max, strict=True):
+        if x < -v:
+            x = -v
+        if x > v:
+            x = v
+        out.append(x)
+    return out
+
+
+def scale_factor(u: np.ndarray, v_max: np.ndarray) -> np.ndarray:
+    """s = min(1, min_i v_i/|u_i|), the factor of the `scale` limit. (..., nv) → (...,)."""
+    with np.errstate(divide="ignore"):
+        return np.minimum(1.0, np.min(v_max / np.abs(u), axis=-1))
+
+
 def limit_scale(u: np.ndarray, v_max: np.ndarray) -> Limited:
     """qd = s·u with s = min(1, min_i v_i/|u_i|): keeps the direction of u."""
-    with np.errstate(divide="ignore"):
-        s = np.minimum(1.0, np.min(v_max / np.abs(u), axis=-1))
-    qd = s[..., None] * u
-    return Limited(qd, s < 1.0)
+    s = scale_factor(u, v_max)
+    return Limited(s[..., None] * u, s < 1.0)
+
+
+def limit_scale_scalar(u: list[float], v_max: list[float]) -> list[float]:
+    """``limit_scale`` on floats."""
+    s = 1.0
+    for x, v in zip(u, v_max, strict=True):
+        r = v / abs(x) if x != 0 else math.inf
+        if r < s:
+            s = r
+    return [s * x for x in u]
 
 
 class Manipulability(NamedTuple):
@@ -130,11 +278,45 @@ class Manipulability(NamedTuple):
     kappa: np.ndarray  # (...,) σ_max/σ_min, inf where σ_min = 0
 
 
+def _dot(a: list[np.ndarray], b: list[np.ndarray]) -> np.ndarray:
+    """Σ_i a_i b_i over lists of equal-shape arrays, summed left to right."""
+    acc = a[0] * b[0]
+    for x, y in zip(a[1:], b[1:], strict=True):
+        acc = acc + x * y
+    return acc
+
+
+def row_volume(M: np.ndarray) -> np.ndarray:
+    """√det(M Mᵀ) for M (..., 3, n): the volume spanned by the three rows, by modified Gram–Schmidt.
+
+    ‖r_0‖·‖r_1⊥‖·‖r_2⊥‖, the |diagonal| of the QR factor of Mᵀ: as accurate as an SVD (no Gram matrix
+    is formed, so a row close to the span of the others gives a tiny volume, not √eps), for a fraction
+    of its cost, in elementwise operations only.
+    """
+    cols = np.moveaxis(np.asarray(M, dtype=float), (-2, -1), (0, 1))  # (3, n, ...)
+    rows = [[np.ascontiguousarray(cols[r, c]) for c in range(cols.shape[1])] for r in range(3)]
+    volume = None
+    basis: list[list[np.ndarray]] = []
+    for r in rows:
+        for b in basis:  # remove the components along the earlier (unit) directions, one at a time
+            d = _dot(r, b)
+            r = [x - d * y for x, y in zip(r, b, strict=True)]
+        norm = np.sqrt(_dot(r, r))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = np.where(norm > 0, 1.0 / norm, 0.0)
+        basis.append([x * inv for x in r])
+        volume = norm if volume is None else volume * norm
+    return volume
+
+
 def manipulability(J: np.ndarray) -> Manipulability:
-    """The exercise's gauges from the singular values: √det(M Mᵀ) is the product of M's singular values."""
+    """The exercise's gauges: √det(J Jᵀ) is the product of J's singular values; the row-block volumes
+    √det(J_p J_pᵀ) and √det(J_o J_oᵀ) come from ``row_volume``."""
+    J = np.asarray(J, dtype=float)
     sigma = np.linalg.svd(J, compute_uv=False)
-    sigma_p = np.linalg.svd(J[..., :3, :], compute_uv=False)
-    sigma_o = np.linalg.svd(J[..., 3:, :], compute_uv=False)
-    with np.errstate(divide="ignore"):
+    w = sigma[..., 0].copy()
+    for i in range(1, sigma.shape[-1]):
+        w *= sigma[..., i]
+    with np.errstate(divide="ignore", invalid="ignore"):
         kappa = np.where(sigma[..., -1] > 0, sigma[..., 0] / sigma[..., -1], np.inf)
-    return Manipulability(sigma.prod(-1), sigma_p.prod(-1), sigma_o.prod(-1), sigma, kappa)
+    return Manipulability(w, row_volume(J[..., :3, :]), row_volume(J[..., 3:, :]), sigma, kappa)

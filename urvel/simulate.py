@@ -1,7 +1,13 @@
 """The fixed-step closed loop of SPEC §2, for one run or many runs stepped together.
 
 Runs that share a robot and a step count advance in lockstep as one batch: one Pinocchio call per run,
-then one numpy call per stage of the control law for the whole batch. A single run is a batch of one.
+then one numpy call per stage of the control law for the whole batch (``_Batch``). A run stepped alone
+takes ``_Single``, the same law on Python floats around the same per-matrix LAPACK calls: numpy's cost
+per call (about 0.5 µs) is what dominates a batch of one. The two give the same bits (see control.py).
+
+Only what feeds the next step is computed inside the loop. What is read off the samples afterwards (the
+saturation flags, the position-limit hits and the monitoring quantities σ, w, κ) is computed once per
+chunk, batched over its steps, by ``_finish``, for both steppers.
 Nothing here does I/O or reads the clock; the loop yields Chunks of samples and nothing else.
 """
 
@@ -9,12 +15,13 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
 from urvel import control
 from urvel.kinematics import Kinematics
-from urvel.plan import Plan
+from urvel.plan import Event, Plan
 from urvel.streams import Chunk, Final
 
 CHUNK_STEPS = 1000
@@ -24,6 +31,32 @@ _WXYZ = [6, 3, 4, 5]  # Pinocchio's XYZQUAT is x y z qx qy qz qw
 def t_ns(step: np.ndarray | int, dt_s: float) -> np.ndarray:
     """Sample times in integer nanoseconds, from the step index (never an accumulated t += dt)."""
     return np.round(np.asarray(step, dtype=np.float64) * dt_s * 1e9).astype(np.int64)
+
+
+@dataclass
+class _Raw:
+    """What the loop itself produces for one chunk of B runs × n steps; ``_finish`` derives the rest."""
+
+    q: np.ndarray  # (B, n, nv)
+    qd: np.ndarray  # (B, n, nv)
+    u: np.ndarray  # (B, n, nv)
+    e_pos: np.ndarray  # (B, n, 3)
+    e_ori: np.ndarray  # (B, n, 3)
+    X: np.ndarray  # (B, n, 7)
+    J: np.ndarray  # (B, n, 6, nv)
+    goal: np.ndarray  # (B, n) int32
+    lam: np.ndarray  # (B, n)
+    reset: np.ndarray  # (B, n) bool
+    fallback: np.ndarray  # (B, n) bool
+    q_end: np.ndarray  # (B, nv): q after the chunk's last step
+
+
+def _events_by_step(plans: list[Plan]) -> dict[int, list[tuple[int, Event]]]:
+    events: dict[int, list[tuple[int, Event]]] = defaultdict(list)
+    for i, p in enumerate(plans):
+        for ev in p.events:
+            events[ev.step].append((i, ev))
+    return dict(events)
 
 
 class Simulation:
@@ -43,118 +76,320 @@ class Simulation:
 
     def __iter__(self) -> Iterator[list[Chunk]]:
         plans = self.plans
-        B, nv, N = len(plans), plans[0].nv, plans[0].n_steps
-        kins = [Kinematics(p.robot) for p in plans]
-        stack = np.stack
-
-        # Per-run constants, stacked on the batch axis.
-        dt = np.array([p.dt_s for p in plans])[:, None]
-        v_max = stack([p.v_max_rad_s for p in plans])
-        q_lo, q_hi = stack([p.q_lower for p in plans]), stack([p.q_upper for p in plans])
-        q_reset = stack([p.q_reset for p in plans])
-        gain = np.array([p.reset_gain_per_s for p in plans])[:, None]
-        scale = np.array([p.scale_limit for p in plans])
-        adaptive = np.array([p.adaptive is not None for p in plans])
-        lam_max = np.array([p.adaptive[0] if p.adaptive else 0.0 for p in plans])
-        eps = np.array([p.adaptive[1] if p.adaptive else 1.0 for p in plans])
-
-        # Per-run state that the schedule switches.
-        q = stack([p.q0 for p in plans]).astype(float)
-        lam = np.array([p.lam for p in plans])
-        K_p, K_o = stack([p.K_position for p in plans]), stack([p.K_orientation for p in plans])
-        goal = np.array([p.initial_goal for p in plans], dtype=np.int32)
-        reset = np.zeros(B, dtype=bool)
-        goal_xyz = stack([p.base_from_goal[g, :3, 3] for p, g in zip(plans, goal, strict=True)])
-        goal_quat = stack([p.goal_quat_wxyz[g] for p, g in zip(plans, goal, strict=True)])
-
-        events: dict[int, list[tuple[int, object]]] = defaultdict(list)
-        for i, p in enumerate(plans):
-            for ev in p.events:
-                events[ev.step].append((i, ev))
-        any_adaptive, any_scale = adaptive.any(), scale.any()
-
+        N = plans[0].n_steps
+        stepper = _Single(plans[0]) if len(plans) == 1 else _Batch(plans)
         for k0 in range(0, N, self.chunk_steps):
             n = min(self.chunk_steps, N - k0)
-            J_all = np.empty((B, n, 6, nv))
-            X_all = np.empty((B, n, 7))
-            rec = {
-                name: np.empty((B, n) + shape, dtype=dtype)
-                for name, shape, dtype in (
-                    ("q", (nv,), float), ("qd", (nv,), float), ("u", (nv,), float),
-                    ("e_pos", (3,), float), ("e_ori", (3,), float), ("goal", (), np.int32), ("lam", (), float),
-                    ("saturated", (), bool), ("reset", (), bool), ("fallback", (), bool), ("limit_hits", (), np.int8),
-                )
-            }  # fmt: skip
-            for j in range(n):
-                k = k0 + j
-                for i, ev in events.get(k, ()):
-                    if ev.goal is not None:
-                        goal[i] = ev.goal
-                        goal_xyz[i] = plans[i].base_from_goal[ev.goal, :3, 3]
-                        goal_quat[i] = plans[i].goal_quat_wxyz[ev.goal]
-                    if ev.lam is not None:
-                        lam[i] = ev.lam
-                    if ev.K_position is not None:
-                        K_p[i], K_o[i] = ev.K_position, ev.K_orientation
-                    if ev.reset is not None:
-                        reset[i] = ev.reset
-                for i in range(B):
-                    kins[i].update(q[i], J_all[i, j], X_all[i, j])
-                J, X = J_all[:, j], X_all[:, j]
-
-                e_pos = goal_xyz - X[:, :3]
-                e_ori = control.orientation_error(goal_quat, X[:, _WXYZ])
-                lam_k = lam
-                if any_adaptive:
-                    sigma_min = np.linalg.svd(J, compute_uv=False)[:, -1]
-                    lam_k = np.where(adaptive, control.adaptive_lambda(sigma_min, lam_max, eps), lam)
-                e = control.weighted_error(e_pos, e_ori, K_p, K_o)
-                u, fallback = control.dls(J, e, lam_k)
-                if reset.any():
-                    u = np.where(reset[:, None], gain * (q_reset - q), u)
-                    fallback = fallback & ~reset
-                qd, saturated = control.limit_clip(u, v_max)
-                if any_scale:
-                    qd_s, sat_s = control.limit_scale(u, v_max)
-                    qd, saturated = np.where(scale[:, None], qd_s, qd), np.where(scale, sat_s, saturated)
-
-                q_next = q + dt * qd
-                q_clamped = np.clip(q_next, q_lo, q_hi)
-                r = rec
-                r["q"][:, j], r["qd"][:, j], r["u"][:, j] = q, qd, u
-                r["e_pos"][:, j], r["e_ori"][:, j] = e_pos, e_ori
-                r["goal"][:, j], r["lam"][:, j], r["reset"][:, j] = goal, lam_k, reset
-                r["saturated"][:, j], r["fallback"][:, j] = saturated, fallback
-                r["limit_hits"][:, j] = np.count_nonzero(q_clamped != q_next, axis=-1)
-                q = q_clamped
-
-            m = control.manipulability(J_all)
-            steps = np.arange(k0, k0 + n, dtype=np.int64)
+            raw = stepper.run(k0, n)
             self.steps_done = k0 + n
-            yield [
-                Chunk(
-                    step=steps,
-                    t_ns=t_ns(steps, plans[i].dt_s),
-                    **{name: a[i] for name, a in rec.items()},
-                    tool_xyzquat=X_all[i],
-                    J=J_all[i],
-                    sigma=m.sigma[i],
-                    w=m.w[i],
-                    w_position=m.w_position[i],
-                    w_orientation=m.w_orientation[i],
-                    kappa=m.kappa[i],
-                )
-                for i in range(B)
-            ]
+            yield _finish(plans, raw, k0)
+        self.final = [
+            self._final(p, q, g) for p, q, g in zip(plans, stepper.q_now(), stepper.goal_now(), strict=True)
+        ]
 
-        self.final = [self._final(kins[i], plans[i], q[i], int(goal[i])) for i in range(B)]
-
-    def _final(self, kin: Kinematics, plan: Plan, q: np.ndarray, goal: int) -> Final:
+    def _final(self, plan: Plan, q: np.ndarray, goal: int) -> Final:
+        kin = Kinematics(plan.robot)
         J, X = np.empty((6, plan.nv)), np.empty(7)
         kin.update(q, J, X)
         e_pos = plan.base_from_goal[goal, :3, 3] - X[:3]
         e_ori = control.orientation_error(plan.goal_quat_wxyz[goal], X[_WXYZ])
         return Final(plan.n_steps, q.copy(), X, e_pos, e_ori, goal)
+
+
+def _finish(plans: list[Plan], r: _Raw, k0: int) -> list[Chunk]:
+    """The Chunks of one stepped chunk: flags and monitoring quantities, batched over runs and steps."""
+    B, n = r.q.shape[:2]
+    dt = np.array([p.dt_s for p in plans])[:, None, None]
+    # The loop stored q_{k+1} = clamp(q_k + dt·qd_k); the same elementwise operations give the unclamped
+    # value, so a joint was clamped exactly where the two differ.
+    q_next = np.concatenate([r.q[:, 1:], r.q_end[:, None]], axis=1)
+    limit_hits = np.count_nonzero(q_next != r.q + dt * r.qd, axis=-1).astype(np.int8)
+    saturated = np.empty((B, n), dtype=bool)
+    for i, p in enumerate(plans):
+        if p.scale_limit:
+            saturated[i] = control.scale_factor(r.u[i], p.v_max_rad_s) < 1.0
+        else:
+            saturated[i] = np.any(r.qd[i] != r.u[i], axis=-1)
+    m = control.manipulability(r.J)
+    steps = np.arange(k0, k0 + n, dtype=np.int64)
+    return [
+        Chunk(
+            step=steps,
+            t_ns=t_ns(steps, p.dt_s),
+            q=r.q[i],
+            qd=r.qd[i],
+            u=r.u[i],
+            e_pos=r.e_pos[i],
+            e_ori=r.e_ori[i],
+            tool_xyzquat=r.X[i],
+            goal=r.goal[i],
+            lam=r.lam[i],
+            saturated=saturated[i],
+            reset=r.reset[i],
+            fallback=r.fallback[i],
+            limit_hits=limit_hits[i],
+            J=r.J[i],
+            sigma=m.sigma[i],
+            w=m.w[i],
+            w_position=m.w_position[i],
+            w_orientation=m.w_orientation[i],
+            kappa=m.kappa[i],
+        )
+        for i, p in enumerate(plans)
+    ]
+
+
+class _Single:
+    """One run, stepped on Python floats; the 6×6 algebra stays in numpy (one LAPACK call per step).
+
+    Every operation mirrors ``_Batch`` (through the ``*_scalar`` functions of control.py), in the same
+    order, so a run gives the same bits here as inside a batch.
+    """
+
+    def __init__(self, plan: Plan):
+        p = self.plan = plan
+        kin = Kinematics(p.robot)
+        self.update = kin.updater()
+        self.frob2_bound = kin.jacobian_frobenius_bound()
+        self.events = {step: [ev for _, ev in evs] for step, evs in _events_by_step([p]).items()}
+        self.q = [float(x) for x in p.q0]
+        self.reset = False
+        self.K_p = tuple(p.K_position.ravel().tolist())
+        self.K_o = tuple(p.K_orientation.ravel().tolist())
+        self._set_goal(p.initial_goal)
+        self._set_lambda(p.lam)
+
+    def _set_goal(self, g: int) -> None:
+        self.goal = g
+        self.goal_xyz = tuple(self.plan.base_from_goal[g, :3, 3].tolist())
+        self.goal_wxyz = tuple(self.plan.goal_quat_wxyz[g].tolist())
+
+    def _set_lambda(self, lam: float) -> None:
+        self.lam = float(lam)
+        damping = 2.0 * (self.lam * self.lam)  # as control.dls
+        self.D = damping * control.eye(6)  # as control.damped_gram adds it
+        self.check = bool(control.needs_fallback_check(damping, self.frob2_bound))
+
+    def _apply(self, ev: Event) -> None:
+        if ev.goal is not None:
+            self._set_goal(ev.goal)
+        if ev.lam is not None:
+            self._set_lambda(ev.lam)
+        if ev.K_position is not None:
+            self.K_p = tuple(ev.K_position.ravel().tolist())
+            self.K_o = tuple(ev.K_orientation.ravel().tolist())
+        if ev.reset is not None:
+            self.reset = bool(ev.reset)
+
+    def q_now(self) -> list[np.ndarray]:
+        return [np.array(self.q)]
+
+    def goal_now(self) -> list[int]:
+        return [self.goal]
+
+    def run(self, k0: int, n: int) -> _Raw:
+        p = self.plan
+        nv = p.nv
+        J_buf, X_buf = np.empty((n, 6, nv)), np.empty((n, 7))
+        goal_buf, lam_buf = np.full(n, self.goal, dtype=np.int32), np.full(n, self.lam)
+        reset_buf, fallback_buf = np.full(n, self.reset), np.zeros(n, dtype=bool)
+        rows: list[tuple[float, ...]] = []  # q, qd, u, e_pos, e_ori of each step, as floats
+
+        # Bind everything the loop touches to locals: attribute and global look-ups cost in Python.
+        update, events, solve_dls = self.update, self.events, control.solve_dls
+        matmul, add = np.matmul, np.add
+        orientation_error = control.orientation_error_scalar
+        weighted_error = control.weighted_error_scalar
+        limit = control.limit_scale_scalar if p.scale_limit else control.limit_clip_scalar
+        v_max, q_lo, q_hi = p.v_max_rad_s.tolist(), p.q_lower.tolist(), p.q_upper.tolist()
+        q_reset, gain, dt = p.q_reset.tolist(), float(p.reset_gain_per_s), float(p.dt_s)
+        adaptive = p.adaptive
+        lam_max, eps = adaptive if adaptive is not None else (0.0, 1.0)
+        svd, frob2_bound = np.linalg.svd, self.frob2_bound
+        q = self.q
+        q_arr = np.array(q)
+        gx, gy, gz = self.goal_xyz
+        gw, gqx, gqy, gqz = self.goal_wxyz
+        K_p, K_o, D, check, reset, lam = self.K_p, self.K_o, self.D, self.check, self.reset, self.lam
+
+        for j in range(n):
+            if k0 + j in events:
+                for ev in events[k0 + j]:
+                    self._apply(ev)
+                gx, gy, gz = self.goal_xyz
+                gw, gqx, gqy, gqz = self.goal_wxyz
+                K_p, K_o, D, check, reset, lam = self.K_p, self.K_o, self.D, self.check, self.reset, self.lam
+                goal_buf[j:], lam_buf[j:], reset_buf[j:] = self.goal, lam, reset
+
+            J, X = update(q_arr)
+            J_buf[j] = J
+            X_buf[j] = X
+            Jc = J_buf[j]  # the C-ordered copy, as the batch sees it
+            x, y, z, qx, qy, qz, qw = X.tolist()
+            e_pos = (gx - x, gy - y, gz - z)
+            e_ori = orientation_error(gw, gqx, gqy, gqz, qw, qx, qy, qz)
+            lam_k, D_k, check_k = lam, D, check
+            if adaptive is not None:
+                sigma_min = float(svd(Jc, compute_uv=False)[-1])
+                lam_k = control.adaptive_lambda_scalar(sigma_min, lam_max, eps)
+                damping = 2.0 * (lam_k * lam_k)
+                D_k = damping * control.eye(6)
+                check_k = bool(control.needs_fallback_check(damping, frob2_bound))
+                lam_buf[j] = lam_k
+            if reset:
+                u = [gain * (r - a) for r, a in zip(q_reset, q, strict=True)]
+            else:
+                e = weighted_error(e_pos, e_ori, K_p, K_o)
+                if check_k:  # λ small enough that J Jᵀ + 2λ²I may be singular: the full DLS
+                    res = control.dls(Jc[None], np.array(e)[None], lam_k)
+                    u = res.u[0].tolist()
+                    fallback_buf[j] = res.fallback[0]
+                else:
+                    A = matmul(Jc, Jc.T)
+                    add(A, D_k, out=A)
+                    u = solve_dls(Jc, A, np.array(e)).tolist()
+            qd = limit(u, v_max)
+            rows.append((*q, *qd, *u, *e_pos, *e_ori))
+            q_next = []
+            for a, b, lo, hi in zip(q, qd, q_lo, q_hi, strict=True):
+                a = a + dt * b
+                if a < lo:  # clamp as np.clip: max, then min
+                    a = lo
+                if a > hi:
+                    a = hi
+                q_next.append(a)
+            q = q_next
+            q_arr = np.array(q)
+
+        self.q = q
+        table = np.array(rows).reshape(n, 3 * nv + 6)
+        cols = [np.ascontiguousarray(table[None, :, a:b]) for a, b in _splits(nv)]
+        return _Raw(
+            *cols,
+            X=X_buf[None],
+            J=J_buf[None],
+            goal=goal_buf[None],
+            lam=lam_buf[None],
+            reset=reset_buf[None],
+            fallback=fallback_buf[None],
+            q_end=np.array(q)[None],
+        )
+
+
+def _splits(nv: int) -> list[tuple[int, int]]:
+    """Column ranges of q, qd, u, e_pos, e_ori in a row of ``_Single``'s table."""
+    ends = np.cumsum([0, nv, nv, nv, 3, 3]).tolist()
+    return list(zip(ends[:-1], ends[1:], strict=True))
+
+
+class _Batch:
+    """B runs in lockstep: one Pinocchio call per run, then one numpy call per stage for all of them."""
+
+    def __init__(self, plans: list[Plan]):
+        self.plans = plans
+        stack = np.stack
+        kins = [Kinematics(p.robot) for p in plans]
+        self.updates = [k.updater() for k in kins]
+        self.events = _events_by_step(plans)
+        # Per-run constants, stacked on the batch axis.
+        self.dt = np.array([p.dt_s for p in plans])[:, None]
+        self.v_max = stack([p.v_max_rad_s for p in plans])
+        self.q_lo, self.q_hi = stack([p.q_lower for p in plans]), stack([p.q_upper for p in plans])
+        self.q_reset = stack([p.q_reset for p in plans])
+        self.gain = np.array([p.reset_gain_per_s for p in plans])[:, None]
+        self.scale = np.array([p.scale_limit for p in plans])
+        self.adaptive = np.array([p.adaptive is not None for p in plans])
+        self.lam_max = np.array([p.adaptive[0] if p.adaptive else 0.0 for p in plans])
+        self.eps = np.array([p.adaptive[1] if p.adaptive else 1.0 for p in plans])
+        # Per-run state that the schedule switches.
+        self.q = stack([p.q0 for p in plans]).astype(float)
+        self.lam = np.array([p.lam for p in plans], dtype=float)
+        self.K_p = stack([p.K_position for p in plans]).astype(float)
+        self.K_o = stack([p.K_orientation for p in plans]).astype(float)
+        self.goal = np.array([p.initial_goal for p in plans], dtype=np.int32)
+        self.reset = np.zeros(len(plans), dtype=bool)
+        self.goal_xyz = stack([p.base_from_goal[g, :3, 3] for p, g in zip(plans, self.goal, strict=True)])
+        self.goal_quat = stack([p.goal_quat_wxyz[g] for p, g in zip(plans, self.goal, strict=True)])
+
+    def q_now(self) -> list[np.ndarray]:
+        return list(self.q)
+
+    def goal_now(self) -> list[int]:
+        return self.goal.tolist()
+
+    def _apply(self, i: int, ev: Event) -> None:
+        if ev.goal is not None:
+            self.goal[i] = ev.goal
+            self.goal_xyz[i] = self.plans[i].base_from_goal[ev.goal, :3, 3]
+            self.goal_quat[i] = self.plans[i].goal_quat_wxyz[ev.goal]
+        if ev.lam is not None:
+            self.lam[i] = ev.lam
+        if ev.K_position is not None:
+            self.K_p[i], self.K_o[i] = ev.K_position, ev.K_orientation
+        if ev.reset is not None:
+            self.reset[i] = ev.reset
+
+    def run(self, k0: int, n: int) -> _Raw:
+        B, nv = len(self.plans), self.plans[0].nv
+        shape = (B, n)
+        J_all, X_all = np.empty(shape + (6, nv)), np.empty(shape + (7,))
+        rec = {
+            name: np.empty(shape + (3 if name.startswith("e_") else nv,))
+            for name in ("q", "qd", "u", "e_pos", "e_ori")
+        }
+        goal_buf, lam_buf = np.empty(shape, dtype=np.int32), np.empty(shape)
+        reset_buf, fallback_buf = np.empty(shape, dtype=bool), np.empty(shape, dtype=bool)
+        updates, events = self.updates, self.events
+        dt, v_max, q_lo, q_hi = self.dt, self.v_max, self.q_lo, self.q_hi
+        any_adaptive, any_scale = bool(self.adaptive.any()), bool(self.scale.any())
+        q = self.q
+
+        for j in range(n):
+            for i, ev in events.get(k0 + j, ()):
+                self._apply(i, ev)
+            reset = self.reset
+            for i, (update, q_i) in enumerate(zip(updates, q, strict=True)):
+                J_all[i, j], X_all[i, j] = update(q_i)
+            J, X = J_all[:, j], X_all[:, j]
+
+            e_pos = self.goal_xyz - X[:, :3]
+            e_ori = control.orientation_error(self.goal_quat, X[:, _WXYZ])
+            lam_k = self.lam
+            if any_adaptive:
+                sigma_min = np.linalg.svd(J, compute_uv=False)[:, -1]
+                lam_k = np.where(
+                    self.adaptive, control.adaptive_lambda(sigma_min, self.lam_max, self.eps), lam_k
+                )
+            e = control.weighted_error(e_pos, e_ori, self.K_p, self.K_o)
+            u, fallback = control.dls(J, e, lam_k)
+            if reset.any():
+                u = np.where(reset[:, None], self.gain * (self.q_reset - q), u)
+                fallback = fallback & ~reset
+            qd = np.clip(u, -v_max, v_max)
+            if any_scale:
+                qd = np.where(self.scale[:, None], control.limit_scale(u, v_max).qd, qd)
+
+            rec["q"][:, j], rec["qd"][:, j], rec["u"][:, j] = q, qd, u
+            rec["e_pos"][:, j], rec["e_ori"][:, j] = e_pos, e_ori
+            goal_buf[:, j], lam_buf[:, j], reset_buf[:, j], fallback_buf[:, j] = (
+                self.goal,
+                lam_k,
+                reset,
+                fallback,
+            )
+            q = np.clip(q + dt * qd, q_lo, q_hi)
+
+        self.q = q
+        return _Raw(
+            **rec,
+            X=X_all,
+            J=J_all,
+            goal=goal_buf,
+            lam=lam_buf,
+            reset=reset_buf,
+            fallback=fallback_buf,
+            q_end=q.copy(),
+        )
 
 
 def run_arrays(plans: list[Plan], chunk_steps: int = CHUNK_STEPS) -> tuple[list[Chunk], list[Final]]:
