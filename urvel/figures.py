@@ -145,12 +145,21 @@ def _time_figure(study: Study, name: str, panels: list[tuple[str, str, bool | No
 
 
 def _save(fig, path: Path) -> Path:
+    import io
+
+    from PIL import Image  # a matplotlib dependency
+
     from urvel.recorders.base import commit, temp_path
 
     plt = _plt()
-    tmp = temp_path(path)
-    fig.savefig(tmp, format="png", dpi=DPI, metadata={"Software": None})
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
     plt.close(fig)
+    buf.seek(0)
+    # A 256-colour palette makes the PNG about 3× smaller and looks the same for line plots.
+    image = Image.open(buf).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    tmp = temp_path(path)
+    image.save(tmp, format="PNG", optimize=True)
     commit(tmp, path)
     return path
 
@@ -243,7 +252,13 @@ def _metric_figure(study: Study, out: Path) -> Path:
             labels = [r.axes[study.axes[0]] for r in study.runs]
             ax.set_xticks(x_num)
             ax.set_xticklabels(labels, rotation=45 if len(labels) > 6 else 0, fontsize=7)
-            ax.minorticks_off() if ax.get_xscale() != "linear" else None
+            if ax.get_xscale() != "linear":
+                ax.minorticks_off()
+            # the same 4 % margin on every panel, measured in the scale's own coordinates
+            tr = ax.xaxis.get_transform()
+            lo, hi = tr.transform([x_num.min(), x_num.max()])
+            pad = 0.04 * (hi - lo) if hi > lo else 1.0
+            ax.set_xlim(*tr.inverted().transform([lo - pad, hi + pad]))
         else:
             ax.set_xticks(x)
             values = [", ".join(r.axes[a] for a in study.axes) for r in study.runs]

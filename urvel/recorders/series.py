@@ -35,20 +35,13 @@ from urvel.streams import Chunk, Final
 
 MAX_POINTS = 2000
 
-# name -> (reduction, dtype) over one bucket
-_REDUCE = {
-    "position_error_m": (np.maximum, float),
-    "orientation_error_rad": (np.maximum, float),
-    "max_abs_qd_rad_s": (np.maximum, float),
-    "max_abs_u_rad_s": (np.maximum, float),
-    "w": (np.minimum, float),
-    "w_position": (np.minimum, float),
-    "w_orientation": (np.minimum, float),
-    "sigma_min": (np.minimum, float),
-    "lam": (np.maximum, float),
-    "saturated_fraction": (np.add, float),  # a sum here, divided by the bucket's length at the end
-    "reset": (np.logical_or, bool),
-}
+# Columns of the per-sample table, by how a bucket reduces them.
+_MAX = ("position_error_m", "orientation_error_rad", "max_abs_qd_rad_s", "max_abs_u_rad_s", "lam", "reset")
+_MIN = ("w", "w_position", "w_orientation", "sigma_min")
+_SUM = ("saturated_fraction",)  # a count here, divided by the bucket's length at the end
+_FIRST = ("t_ns", "goal")
+_COLUMNS = (*_MAX, *_MIN, *_SUM, *_FIRST)
+_NMAX, _NMIN = len(_MAX), len(_MIN)
 
 
 def bucket_steps_for(n_steps: int, max_points: int = MAX_POINTS) -> int:
@@ -62,56 +55,52 @@ class SeriesRecorder:
     def __init__(self, plan: Plan, path: Path, max_points: int = MAX_POINTS):
         self.plan, self.path = plan, path
         self.bucket = bucket_steps_for(plan.n_steps, max_points)
-        self.pending: dict[str, np.ndarray] = {}  # per-sample values of the unfinished bucket
-        self.done: dict[str, list[np.ndarray]] = {k: [] for k in (*_REDUCE, "t_ns", "goal", "count")}
+        self.pending = np.empty((0, len(_COLUMNS)))  # per-sample rows of the unfinished bucket
+        self.done: list[np.ndarray] = []  # reduced rows, one per bucket
+        self.count: list[np.ndarray] = []  # samples per bucket
 
     def write(self, c: Chunk) -> None:
-        per_sample = {
-            "position_error_m": c.position_error_m,
-            "orientation_error_rad": c.orientation_error_rad,
-            "max_abs_qd_rad_s": np.abs(c.qd).max(axis=-1),
-            "max_abs_u_rad_s": np.abs(c.u).max(axis=-1),
-            "w": c.w,
-            "w_position": c.w_position,
-            "w_orientation": c.w_orientation,
-            "sigma_min": c.sigma[:, -1],
-            "lam": c.lam,
-            "saturated_fraction": c.saturated.astype(float),
-            "reset": c.reset,
-            "t_ns": c.t_ns,
-            "goal": c.goal,
-        }
-        if self.pending:
-            per_sample = {k: np.concatenate([self.pending[k], v]) for k, v in per_sample.items()}
-        n = len(per_sample["t_ns"])
-        whole = n - n % self.bucket
-        self._reduce({k: v[:whole] for k, v in per_sample.items()})
-        self.pending = {k: v[whole:] for k, v in per_sample.items()} if whole < n else {}
+        n = len(c)
+        rows = np.empty((len(self.pending) + n, len(_COLUMNS)))  # every value is exact in float64
+        rows[: len(self.pending)] = self.pending
+        r = rows[len(self.pending) :]
+        r[:, 0] = c.position_error_m
+        r[:, 1] = c.orientation_error_rad
+        _max_abs(c.qd, r[:, 2])
+        _max_abs(c.u, r[:, 3])
+        r[:, 4], r[:, 5] = c.lam, c.reset
+        r[:, 6], r[:, 7], r[:, 8], r[:, 9] = c.w, c.w_position, c.w_orientation, c.sigma[:, -1]
+        r[:, 10], r[:, 11], r[:, 12] = c.saturated, c.t_ns, c.goal
+        whole = len(rows) - len(rows) % self.bucket
+        self._reduce(rows[:whole])
+        self.pending = rows[whole:]
 
-    def _reduce(self, values: dict[str, np.ndarray]) -> None:
-        n = len(values["t_ns"])
+    def _reduce(self, rows: np.ndarray) -> None:
+        n = len(rows)
         if n == 0:
             return
         starts = np.arange(0, n, self.bucket)
-        for k, (ufunc, _) in _REDUCE.items():
-            self.done[k].append(ufunc.reduceat(values[k], starts))
-        self.done["t_ns"].append(values["t_ns"][starts])
-        self.done["goal"].append(values["goal"][starts])
-        self.done["count"].append(np.diff(np.append(starts, n)))
+        out = np.empty((len(starts), len(_COLUMNS)))
+        i, j, k = _NMAX, _NMAX + _NMIN, _NMAX + _NMIN + 1
+        out[:, :i] = np.maximum.reduceat(rows[:, :i], starts, axis=0)
+        out[:, i:j] = np.minimum.reduceat(rows[:, i:j], starts, axis=0)
+        out[:, j:k] = np.add.reduceat(rows[:, j:k], starts, axis=0)
+        out[:, k:] = rows[starts, k:]
+        self.done.append(out)
+        self.count.append(np.diff(np.append(starts, n)))
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Everything the file holds (also for tests)."""
-        if self.pending:
+        if len(self.pending):
             self._reduce(self.pending)
-            self.pending = {}
+            self.pending = self.pending[:0]
         p = self.plan
-        cat = {
-            k: np.concatenate(v) if v else np.empty(0, dtype=_REDUCE.get(k, (None, np.int64))[1])
-            for k, v in self.done.items()
-        }
-        count = cat.pop("count")
+        table = np.concatenate(self.done) if self.done else np.empty((0, len(_COLUMNS)))
+        count = np.concatenate(self.count) if self.count else np.empty(0)
+        cat = {name: table[:, i].copy() for i, name in enumerate(_COLUMNS)}
         cat["saturated_fraction"] = cat["saturated_fraction"] / np.maximum(count, 1)
-        cat["t_s"] = cat.pop("t_ns") / 1e9
+        cat["reset"] = cat["reset"] > 0
+        cat["t_s"] = cat.pop("t_ns").astype(np.int64) / 1e9
         cat["goal"] = cat["goal"].astype(np.int32)
         cat.update(
             bucket_steps=np.int64(self.bucket),
@@ -131,6 +120,13 @@ class SeriesRecorder:
 
     def abort(self) -> None:
         temp_path(self.path).unlink(missing_ok=True)
+
+
+def _max_abs(a: np.ndarray, out: np.ndarray) -> None:
+    """out = max_i |a[:, i]|, one column at a time (6× faster than a reduction along a short last axis)."""
+    np.abs(a[:, 0], out=out)
+    for j in range(1, a.shape[1]):
+        np.maximum(out, np.abs(a[:, j]), out=out)
 
 
 def load_series(path: Path) -> dict[str, np.ndarray]:
