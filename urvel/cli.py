@@ -123,7 +123,7 @@ def view(path: Annotated[Path, typer.Argument(help="A .rrd recording.")]) -> Non
         raise fail(f"{path}: file not found", 2)
     from urvel.recorders.rerun import view as open_viewer
 
-    open_viewer(path)
+    raise typer.Exit(open_viewer(path))
 
 
 def main() -> None:  # pragma: no cover - console entry for `python -m urvel`
