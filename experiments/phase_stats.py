@@ -24,7 +24,7 @@ def main(kind: str, scenario: str, values: str | None = None) -> None:
     sweep = plan_sweep(kind, Path(scenario), values)
     streams, _ = run_arrays([v.plan for v in sweep.variants])
     print(
-        "variant | segment | saturated | max|u| [rad/s] | min σ | qd sign flips/s (max joint) | fallbacks | min |q3| (elbow) | q5 range (wrist)"
+        "variant | segment | saturated | max|u| [rad/s] | min σ | qd sign flips/s (max joint) | fallbacks | min |q3| (elbow) | q5 range (wrist) | e_pos, θ at the end"
     )
     for v, s in zip(sweep.variants, streams, strict=True):
         t = s.t_ns / 1e9
@@ -37,7 +37,8 @@ def main(kind: str, scenario: str, values: str | None = None) -> None:
                 f"{v.label} | {goal} ({t[a]:g}-{b * v.plan.dt_s:g} s) | {s.saturated[seg].mean():.1%} | "
                 f"{np.abs(s.u[seg]).max():.3g} | {s.sigma[seg, -1].min():.2e} | {flips.max():.0f} | "
                 f"{int(s.fallback[seg].sum())} | {np.abs(s.q[seg, 2]).min():.3f} | "
-                f"{s.q[seg, 4].min():+.3f} .. {s.q[seg, 4].max():+.3f}"
+                f"{s.q[seg, 4].min():+.3f} .. {s.q[seg, 4].max():+.3f} | "
+                f"{s.position_error_m[b - 1]:.2e} m, {s.orientation_error_rad[b - 1]:.2e} rad"
             )
 
 

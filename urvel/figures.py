@@ -54,8 +54,11 @@ def _numeric_axis(study: Study) -> np.ndarray | None:
 
 
 def _label(study: Study, run: RunData) -> str:
+    """A legend entry: ``λ=0.05`` for one axis; the bare values for a grid (the legend's title names the axes)."""
     from urvel.report import _short
 
+    if len(study.axes) > 1:
+        return ", ".join(run.axes[a] for a in study.axes)
     return _short(study, run)
 
 
@@ -108,7 +111,13 @@ def _legend(fig, axes, study: Study, lines: list) -> None:
         cb.set_label(axis_title(study.axes[0]))
         return
     if len(lines) > 1:
-        fig.legend(lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8)
+        from urvel.report import axis_title
+
+        title = ", ".join(axis_title(a) for a in study.axes) if len(study.axes) > 1 else None
+        fig.legend(
+            lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8, title=title,
+            title_fontsize=8,
+        )  # fmt: skip
 
 
 def _series_runs(study: Study) -> list[tuple[RunData, dict, tuple]]:

@@ -19,6 +19,7 @@ import os
 import queue as queue_lib
 import shutil
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -345,8 +346,28 @@ def run_sweep(
     return _run_parallel(sweep, parts, out_dirs, outputs, bar, desc)
 
 
+# One BLAS thread per worker: OpenBLAS's own threads spin while they wait, and two workers with two
+# threads each on two cores ran 1.6× slower per step than one worker alone (measured).
+_SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@contextmanager
+def _environment(values: dict[str, str]):
+    saved = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def _run_parallel(sweep: Sweep, parts, out_dirs, outputs, bar, desc) -> bool:
-    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    # spawn, not fork: a fresh interpreter reads the thread settings above when it loads numpy
+    ctx = mp.get_context("spawn")
     q = ctx.Queue()
     workers = [
         ctx.Process(
@@ -362,8 +383,9 @@ def _run_parallel(sweep: Sweep, parts, out_dirs, outputs, bar, desc) -> bool:
         )
         for part in parts
     ]
-    for w in workers:  # before the progress bar starts its refresh thread: fork only the main thread
-        w.start()
+    with _environment(_SINGLE_THREADED):
+        for w in workers:
+            w.start()
     errors, interrupted, finished = [], False, 0
     try:
         with bar:
@@ -373,7 +395,10 @@ def _run_parallel(sweep: Sweep, parts, out_dirs, outputs, bar, desc) -> bool:
                     kind, payload = q.get(timeout=0.2)
                 except queue_lib.Empty:
                     if not any(w.is_alive() for w in workers) and q.empty():
-                        errors.append("a worker process died")
+                        errors.append(
+                            "a sweep worker process died (a script that calls run_sweep must guard its "
+                            "entry point with `if __name__ == '__main__':`)"
+                        )
                         break
                     continue
                 if kind == "progress":
