@@ -265,3 +265,42 @@ def test_rerunning_into_the_same_folder_drops_stale_variants(tiny, tmp_path):
         assert r.exit_code == 0, r.output
     assert sorted(p.name for p in out.iterdir() if "=" in p.name) == ["lambda=0.05"]
     assert len(read_csv(out / "sweep.csv")) == 1
+
+
+def test_record_keeps_each_variants_mcap_and_rrd_with_distinct_recording_ids(tiny, tmp_path):
+    """--record (parallel here) writes run.mcap and run.rrd per variant; each .rrd has its own recording id."""
+    from urvel.recorders.rerun import recording_id
+
+    out = tmp_path / "rec"
+    r = invoke(
+        "sweep",
+        "lambda",
+        str(tiny),
+        "--values",
+        "0,0.1",
+        "--record",
+        "--jobs",
+        "2",
+        "-q",
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
+    assert r.exit_code == 0, r.output
+    for name in ("lambda=0", "lambda=0.1"):
+        assert (out / name / "run.mcap").stat().st_size > 0 and (out / name / "run.rrd").stat().st_size > 0
+    ids = {recording_id(v.plan) for v in plan_sweep("lambda", tiny, "0,0.1").variants}
+    assert len(ids) == 2
+    r = invoke(
+        "sweep",
+        "lambda",
+        str(tiny),
+        "--values",
+        "0.1",
+        "--no-record",
+        "-q",
+        "--out",
+        str(tmp_path / "n"),
+        cwd=tmp_path,
+    )
+    assert r.exit_code == 0 and not (tmp_path / "n" / "lambda=0.1" / "run.mcap").exists()

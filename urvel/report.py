@@ -209,25 +209,34 @@ def _write(path: Path, text: str) -> None:
     commit(tmp, path)
 
 
+NARROW_TABLE = (
+    "min_position_manipulability",
+    "min_orientation_manipulability",
+    "max_condition_number",
+    "joint_limit_hits",
+)
+
+
 def print_table(study: Study) -> None:
-    """The headline numbers of every variant, in the terminal."""
+    """The headline numbers of every variant, in the terminal (a narrow terminal drops four columns)."""
     from rich.console import Console
     from rich.table import Table
 
+    console = Console()
+    if not console.is_terminal:  # piped or captured: no terminal width to respect
+        console = Console(width=200)
+    metrics = [m for m in TABLE_METRICS if console.width >= 150 or m[0] not in NARROW_TABLE]
     t = Table(title=f"{study.folder}: {len(study.runs)} run(s)", title_justify="left")
-    for col in ("variant", *(h for _, _, h, _ in TABLE_METRICS)):
+    for col in ("variant", *(h for _, _, h, _ in metrics)):
         t.add_column(col, justify="left" if col == "variant" else "right")
     for run in study.runs:
-        cells = [fmt(run.summary.get(k), f) for k, _, _, f in TABLE_METRICS]
+        cells = [fmt(run.summary.get(k), f) for k, _, _, f in metrics]
         n_seg = len(run.segments)
         if run.summary.get("targets_reached", 0) < n_seg:
             cells[-1] = f"[yellow]{cells[-1]}/{n_seg}[/]"
         else:
             cells[-1] = f"{cells[-1]}/{n_seg}"
         t.add_row(_short(study, run), *cells)
-    console = Console()
-    if not console.is_terminal:  # piped or captured: no terminal width to respect
-        console = Console(width=200)
     console.print(t)
 
 
