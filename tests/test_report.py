@@ -56,7 +56,7 @@ def swept(tmp_path_factory) -> Path:
     path = tmp / "rep.yaml"
     path.write_text(textwrap.dedent(SCENARIO))
     out = tmp / "out"
-    r = invoke("sweep", "lambda", str(path), "--values", "0,0.05,0.2", "--no-record", "-q",
+    r = invoke("sweep", "lambda", str(path), "--values", "0,0.05,0.2", "--no-record", "-q", "--jobs", "1",
                "--out", str(out), cwd=tmp)  # fmt: skip
     assert r.exit_code == 0, r.output
     return out

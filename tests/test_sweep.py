@@ -71,7 +71,17 @@ def test_lambda_sweep_writes_one_folder_and_row_per_value(tiny, tmp_path):
     """A 3-value λ sweep gives 3 run folders and a 3-row CSV whose λ column holds the values."""
     out = tmp_path / "out"
     r = invoke(
-        "sweep", "lambda", str(tiny), "--values", "0,0.02,0.2", "--no-record", "--out", str(out), cwd=tmp_path
+        "sweep",
+        "lambda",
+        str(tiny),
+        "--values",
+        "0,0.02,0.2",
+        "--no-record",
+        "--jobs",
+        "1",
+        "--out",
+        str(out),
+        cwd=tmp_path,
     )
     assert r.exit_code == 0, r.output
     folders = sorted(p.name for p in out.iterdir() if p.is_dir() and p.name != "figures")
@@ -88,7 +98,9 @@ def test_lambda_sweep_writes_one_folder_and_row_per_value(tiny, tmp_path):
 
 def test_default_output_folder_is_named_after_scenario_and_axis(tiny, tmp_path):
     """Without --out a λ sweep writes recordings/<name>-sweep-lambda/."""
-    r = invoke("sweep", "lambda", str(tiny), "--values", "0.1", "--no-record", "-q", cwd=tmp_path)
+    r = invoke(
+        "sweep", "lambda", str(tiny), "--values", "0.1", "--no-record", "-q", "--jobs", "1", cwd=tmp_path
+    )
     assert r.exit_code == 0, r.output
     assert (tmp_path / "recordings" / "tiny-sweep-lambda" / "lambda=0.1" / "summary.json").is_file()
 

@@ -37,7 +37,9 @@ _sqrt = math.sqrt
 
 def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Elementwise libm atan2 (see the module docstring: the same bits as the single-run path)."""
-    y, x = np.broadcast_arrays(np.asarray(y, dtype=float), np.asarray(x, dtype=float))
+    y, x = np.asarray(y, dtype=float), np.asarray(x, dtype=float)
+    if y.shape != x.shape:
+        y, x = np.broadcast_arrays(y, x)
     out = np.fromiter(map(_atan2, y.ravel().tolist(), x.ravel().tolist()), dtype=float, count=y.size)
     return out.reshape(y.shape)
 
@@ -49,26 +51,24 @@ def orientation_error(quat_desired: np.ndarray, quat_current: np.ndarray) -> np.
     """
     quat_desired = np.asarray(quat_desired, dtype=float)
     quat_current = np.asarray(quat_current, dtype=float)
-    w_d, x_d, y_d, z_d = (quat_desired[..., i] for i in range(4))
-    # q_c⁻¹ = [w_c, −v_c]
-    w_c, x_c, y_c, z_c = (
-        quat_current[..., 0],
-        -quat_current[..., 1],
-        -quat_current[..., 2],
-        -quat_current[..., 3],
-    )
-    w_e = w_d * w_c - ((x_d * x_c + y_d * y_c) + z_d * z_c)
-    v_x = (w_d * x_c + w_c * x_d) + (y_d * z_c - z_d * y_c)
-    v_y = (w_d * y_c + w_c * y_d) + (z_d * x_c - x_d * z_c)
-    v_z = (w_d * z_c + w_c * z_d) + (x_d * y_c - y_d * x_c)
+    w_d, v_d = quat_desired[..., 0], quat_desired[..., 1:]
+    w_c, v_c = quat_current[..., 0], -quat_current[..., 1:]  # q_c⁻¹ = [w_c, −v_c]
+    # v_d × v_c, component i = v_d[i+1]·v_c[i+2] − v_d[i+2]·v_c[i+1]: the cyclic shifts are slices of the
+    # vectors written twice.
+    vd2, vc2 = np.concatenate([v_d, v_d], axis=-1), np.concatenate([v_c, v_c], axis=-1)
+    cross = vd2[..., 1:4] * vc2[..., 2:5] - vd2[..., 2:5] * vc2[..., 1:4]
+    p = v_d * v_c
+    w_e = w_d * w_c - ((p[..., 0] + p[..., 1]) + p[..., 2])
+    v_e = (w_d[..., None] * v_c + w_c[..., None] * v_d) + cross
     flip = w_e < 0  # shortest rotation: q and −q are the same orientation
     w_e = np.where(flip, -w_e, w_e)
-    v_x, v_y, v_z = np.where(flip, -v_x, v_x), np.where(flip, -v_y, v_y), np.where(flip, -v_z, v_z)
-    nv = np.sqrt((v_x * v_x + v_y * v_y) + v_z * v_z)
+    v_e = np.where(flip[..., None], -v_e, v_e)
+    s = v_e * v_e
+    nv = np.sqrt((s[..., 0] + s[..., 1]) + s[..., 2])
     theta = 2.0 * atan2(nv, w_e)
     small = theta < THETA_EPS_RAD
     scale = np.where(small, 0.0, theta / np.where(small, 1.0, nv))
-    return np.stack([scale * v_x, scale * v_y, scale * v_z], axis=-1)
+    return scale[..., None] * v_e
 
 
 def orientation_error_scalar(
@@ -88,9 +88,9 @@ def orientation_error_scalar(
     return scale * v_x, scale * v_y, scale * v_z
 
 
-def _matvec3(K: np.ndarray, v: np.ndarray) -> np.ndarray:
+def matvec3(K: np.ndarray, v: np.ndarray) -> np.ndarray:
     """K v for (..., 3, 3) and (..., 3), row i as (K_i0 v_0 + K_i1 v_1) + K_i2 v_2."""
-    return (K[..., :, 0] * v[..., 0:1] + K[..., :, 1] * v[..., 1:2]) + K[..., :, 2] * v[..., 2:3]
+    return (K[..., 0] * v[..., 0:1] + K[..., 1] * v[..., 1:2]) + K[..., 2] * v[..., 2:3]
 
 
 def weighted_error(
@@ -101,8 +101,12 @@ def weighted_error(
     e_pos, e_ori: (..., 3); K_*: (..., 3, 3). Returns (..., 6).
     """
     e_pos, e_ori = np.asarray(e_pos, dtype=float), np.asarray(e_ori, dtype=float)
-    K_position, K_orientation = np.asarray(K_position, dtype=float), np.asarray(K_orientation, dtype=float)
-    return np.concatenate([_matvec3(K_position, e_pos), _matvec3(K_orientation, e_ori)], axis=-1)
+    K = np.stack(
+        np.broadcast_arrays(np.asarray(K_position, dtype=float), np.asarray(K_orientation, dtype=float)),
+        axis=-3,
+    )
+    e = matvec3(K, np.stack(np.broadcast_arrays(e_pos, e_ori), axis=-2))  # both blocks at once: (..., 2, 3)
+    return e.reshape(e.shape[:-2] + (6,))
 
 
 def weighted_error_scalar(
@@ -167,7 +171,7 @@ def fallback_mask(A: np.ndarray, frob2: np.ndarray, damping: np.ndarray) -> np.n
     if not np.any(maybe):
         return fallback
     idx = np.flatnonzero(maybe.ravel())
-    sub = A.reshape(-1, *A.shape[-2:])[idx]
+    sub = np.reshape(A, (-1, *A.shape[-2:]))[idx]
     n = A.shape[-1]
     with np.errstate(all="ignore"):
         tr = np.trace(sub, axis1=-2, axis2=-1)
@@ -175,22 +179,28 @@ def fallback_mask(A: np.ndarray, frob2: np.ndarray, damping: np.ndarray) -> np.n
         unsure = ~(det >= _SAFE_MARGIN * FALLBACK_RATIO * tr**n)
     if np.any(unsure):
         eig = np.linalg.eigvalsh(sub[unsure])
-        fallback.ravel()[idx[unsure]] = eig[..., 0] < FALLBACK_RATIO * eig[..., -1]
+        fallback.reshape(-1)[idx[unsure]] = eig[..., 0] < FALLBACK_RATIO * eig[..., -1]
     return fallback
+
+
+solve1 = _umath_linalg.solve1  # np.linalg.solve's kernel (LAPACK gesv per matrix), without its checks
 
 
 def solve_dls(J: np.ndarray, A: np.ndarray, e: np.ndarray) -> np.ndarray:
     """u = Jᵀ A⁻¹ e. J: (..., 6, nv), A: (..., 6, 6), e: (..., 6) → (..., nv)."""
-    y = _umath_linalg.solve1(A, e)
+    y = solve1(A, e)
     return (np.swapaxes(J, -1, -2) @ y[..., None])[..., 0]
 
 
-def dls(J: np.ndarray, e: np.ndarray, lam: np.ndarray | float) -> DLSResult:
+def dls(
+    J: np.ndarray, e: np.ndarray, lam: np.ndarray | float, frob2_bound: np.ndarray | float | None = None
+) -> DLSResult:
     """u = Jᵀ (J Jᵀ + 2λ² I)⁻¹ e, the exercise's damped least squares (note the factor 2).
 
     Where the smallest eigenvalue of J Jᵀ + 2λ²I is below 1e-12 times the largest, use the minimum-norm
     solution pinv(J)·e instead (singular values below 1e-12·σ_max are zero), so λ = 0 at a singularity
-    gives a finite command. J: (..., 6, nv); e: (..., 6); lam: scalar or (...,).
+    gives a finite command. J: (..., 6, nv); e: (..., 6); lam: scalar or (...,). ``frob2_bound``, an
+    upper bound of ‖J‖²_F (Kinematics.jacobian_frobenius_bound), saves computing it.
     """
     J = np.asarray(J, dtype=float)
     e = np.asarray(e, dtype=float)
@@ -198,12 +208,16 @@ def dls(J: np.ndarray, e: np.ndarray, lam: np.ndarray | float) -> DLSResult:
     damping = 2.0 * (lam * lam)
     A = damped_gram(J, damping)
     batch = np.broadcast_shapes(J.shape[:-2], e.shape[:-1], damping.shape)
+    if J.shape[:-2] != batch or e.shape[:-1] != batch:
+        J = np.broadcast_to(J, batch + J.shape[-2:])
+        A = np.broadcast_to(A, batch + A.shape[-2:])
+        e = np.broadcast_to(e, batch + e.shape[-1:])
     damping = np.broadcast_to(damping, batch)
-    frob2 = np.trace(A, axis1=-2, axis2=-1) - J.shape[-2] * damping  # ‖J‖²_F, for the cheap test only
-    fallback = fallback_mask(np.broadcast_to(A, batch + A.shape[-2:]), np.broadcast_to(frob2, batch), damping)
+    if frob2_bound is None:
+        frob2_bound = np.trace(A, axis1=-2, axis2=-1) - A.shape[-1] * damping  # ‖J‖²_F, for a cheap test
+    fallback = fallback_mask(A, np.broadcast_to(frob2_bound, batch), damping)
     if not fallback.any():
         return DLSResult(solve_dls(J, A, e), fallback)
-    J, A, e = (np.broadcast_to(x, batch + x.shape[-n:]) for x, n in ((J, 2), (A, 2), (e, 1)))
     u = np.empty(batch + J.shape[-1:])
     ok = ~fallback
     u[ok] = solve_dls(J[ok], A[ok], e[ok])

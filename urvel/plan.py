@@ -128,7 +128,9 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
     for section, table in (("targets", scenario.targets), ("singular", scenario.singular)):
         for name in table:
             if name in frames:  # it would give that frame a second parent in /tf
-                raise ScenarioError(file, f"{section}.{name}", f"name {name!r} is already a frame of {robot.name}")
+                raise ScenarioError(
+                    file, f"{section}.{name}", f"name {name!r} is already a frame of {robot.name}"
+                )
 
     names, singular, joints, poses = [], [], [], []
     for name, target in scenario.targets.items():

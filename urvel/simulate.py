@@ -190,18 +190,19 @@ class _Single:
     def run(self, k0: int, n: int) -> _Raw:
         p = self.plan
         nv = p.nv
-        J_buf, X_buf = np.empty((n, 6, nv)), np.empty((n, 7))
+        J_buf = np.empty((n, 6, nv))
         goal_buf, lam_buf = np.full(n, self.goal, dtype=np.int32), np.full(n, self.lam)
         reset_buf, fallback_buf = np.full(n, self.reset), np.zeros(n, dtype=bool)
-        rows: list[tuple[float, ...]] = []  # q, qd, u, e_pos, e_ori of each step, as floats
+        rows: list[tuple[float, ...]] = []  # q, qd, u, e_pos, e_ori, tool pose of each step, as floats
 
         # Bind everything the loop touches to locals: attribute and global look-ups cost in Python.
-        update, events, solve_dls = self.update, self.events, control.solve_dls
-        matmul, add = np.matmul, np.add
+        update, events = self.update, self.events
+        matmul, add, solve1 = np.matmul, np.add, control.solve1
         orientation_error = control.orientation_error_scalar
         weighted_error = control.weighted_error_scalar
-        limit = control.limit_scale_scalar if p.scale_limit else control.limit_clip_scalar
-        v_max, q_lo, q_hi = p.v_max_rad_s.tolist(), p.q_lower.tolist(), p.q_upper.tolist()
+        scale_limit = p.scale_limit
+        v_hi, q_lo, q_hi = p.v_max_rad_s.tolist(), p.q_lower.tolist(), p.q_upper.tolist()
+        v_lo = [-v for v in v_hi]
         q_reset, gain, dt = p.q_reset.tolist(), float(p.reset_gain_per_s), float(p.dt_s)
         adaptive = p.adaptive
         lam_max, eps = adaptive if adaptive is not None else (0.0, 1.0)
@@ -223,9 +224,8 @@ class _Single:
 
             J, X = update(q_arr)
             J_buf[j] = J
-            X_buf[j] = X
             Jc = J_buf[j]  # the C-ordered copy, as the batch sees it
-            x, y, z, qx, qy, qz, qw = X.tolist()
+            x, y, z, qx, qy, qz, qw = pose = X.tolist()
             e_pos = (gx - x, gy - y, gz - z)
             e_ori = orientation_error(gw, gqx, gqy, gqz, qw, qx, qy, qz)
             lam_k, D_k, check_k = lam, D, check
@@ -244,16 +244,27 @@ class _Single:
                     res = control.dls(Jc[None], np.array(e)[None], lam_k)
                     u = res.u[0].tolist()
                     fallback_buf[j] = res.fallback[0]
-                else:
+                else:  # control.dls without the fallback test, which cannot trigger
                     A = matmul(Jc, Jc.T)
                     add(A, D_k, out=A)
-                    u = solve_dls(Jc, A, np.array(e)).tolist()
-            qd = limit(u, v_max)
-            rows.append((*q, *qd, *u, *e_pos, *e_ori))
+                    u = matmul(Jc.T, solve1(A, e)).tolist()  # = control.solve_dls(Jc, A, e)
+            # The velocity limit, then q_{k+1} = clamp(q_k + dt·qd_k), joint by joint. Both clamps are
+            # np.clip's: max with the lower bound, then min with the upper one.
+            if scale_limit:
+                qd = control.limit_scale_scalar(u, v_hi)
+            else:
+                qd = []
+                for x, lo, hi in zip(u, v_lo, v_hi, strict=True):
+                    if x < lo:
+                        x = lo
+                    if x > hi:
+                        x = hi
+                    qd.append(x)
+            rows.append((*q, *qd, *u, *e_pos, *e_ori, *pose))
             q_next = []
             for a, b, lo, hi in zip(q, qd, q_lo, q_hi, strict=True):
                 a = a + dt * b
-                if a < lo:  # clamp as np.clip: max, then min
+                if a < lo:
                     a = lo
                 if a > hi:
                     a = hi
@@ -262,11 +273,17 @@ class _Single:
             q_arr = np.array(q)
 
         self.q = q
-        table = np.array(rows).reshape(n, 3 * nv + 6)
-        cols = [np.ascontiguousarray(table[None, :, a:b]) for a, b in _splits(nv)]
+        table = np.array(rows).reshape(n, 3 * nv + 13)
+        q_c, qd_c, u_c, e_pos_c, e_ori_c, X_c = (
+            np.ascontiguousarray(table[None, :, a:b]) for a, b in _splits(nv)
+        )
         return _Raw(
-            *cols,
-            X=X_buf[None],
+            q_c,
+            qd_c,
+            u_c,
+            e_pos_c,
+            e_ori_c,
+            X=X_c,
             J=J_buf[None],
             goal=goal_buf[None],
             lam=lam_buf[None],
@@ -277,8 +294,8 @@ class _Single:
 
 
 def _splits(nv: int) -> list[tuple[int, int]]:
-    """Column ranges of q, qd, u, e_pos, e_ori in a row of ``_Single``'s table."""
-    ends = np.cumsum([0, nv, nv, nv, 3, 3]).tolist()
+    """Column ranges of q, qd, u, e_pos, e_ori and the tool pose in a row of ``_Single``'s table."""
+    ends = np.cumsum([0, nv, nv, nv, 3, 3, 7]).tolist()
     return list(zip(ends[:-1], ends[1:], strict=True))
 
 
@@ -290,6 +307,7 @@ class _Batch:
         stack = np.stack
         kins = [Kinematics(p.robot) for p in plans]
         self.updates = [k.updater() for k in kins]
+        self.frob2_bound = np.array([k.jacobian_frobenius_bound() for k in kins])
         self.events = _events_by_step(plans)
         # Per-run constants, stacked on the batch axis.
         self.dt = np.array([p.dt_s for p in plans])[:, None]
@@ -304,12 +322,21 @@ class _Batch:
         # Per-run state that the schedule switches.
         self.q = stack([p.q0 for p in plans]).astype(float)
         self.lam = np.array([p.lam for p in plans], dtype=float)
-        self.K_p = stack([p.K_position for p in plans]).astype(float)
-        self.K_o = stack([p.K_orientation for p in plans]).astype(float)
+        # K_position and K_orientation of each run, stacked: (B, 2, 3, 3), as control.weighted_error does.
+        self.K = stack([stack([p.K_position, p.K_orientation]) for p in plans]).astype(float)
         self.goal = np.array([p.initial_goal for p in plans], dtype=np.int32)
         self.reset = np.zeros(len(plans), dtype=bool)
         self.goal_xyz = stack([p.base_from_goal[g, :3, 3] for p, g in zip(plans, self.goal, strict=True)])
-        self.goal_quat = stack([p.goal_quat_wxyz[g] for p, g in zip(plans, self.goal, strict=True)])
+        self.goal_wxyz = [tuple(p.goal_quat_wxyz[g].tolist()) for p, g in zip(plans, self.goal, strict=True)]
+        self._derive()
+
+    def _derive(self) -> None:
+        """What follows from λ and K: the damping term 2λ²I of each run, whether it may need the
+        fallback, and the columns of K (so that the weighted error is control.matvec3 without slicing)."""
+        damping = 2.0 * (self.lam * self.lam)  # as control.dls
+        self.D = damping[:, None, None] * control.eye(6)  # as control.damped_gram adds it
+        self.check = control.needs_fallback_check(damping, self.frob2_bound).any()
+        self.K_cols = [np.ascontiguousarray(self.K[..., c]) for c in range(3)]
 
     def q_now(self) -> list[np.ndarray]:
         return list(self.q)
@@ -321,75 +348,105 @@ class _Batch:
         if ev.goal is not None:
             self.goal[i] = ev.goal
             self.goal_xyz[i] = self.plans[i].base_from_goal[ev.goal, :3, 3]
-            self.goal_quat[i] = self.plans[i].goal_quat_wxyz[ev.goal]
+            self.goal_wxyz[i] = tuple(self.plans[i].goal_quat_wxyz[ev.goal].tolist())
         if ev.lam is not None:
             self.lam[i] = ev.lam
         if ev.K_position is not None:
-            self.K_p[i], self.K_o[i] = ev.K_position, ev.K_orientation
+            self.K[i] = ev.K_position, ev.K_orientation
         if ev.reset is not None:
             self.reset[i] = ev.reset
 
     def run(self, k0: int, n: int) -> _Raw:
         B, nv = len(self.plans), self.plans[0].nv
-        shape = (B, n)
-        J_all, X_all = np.empty(shape + (6, nv)), np.empty(shape + (7,))
-        rec = {
-            name: np.empty(shape + (3 if name.startswith("e_") else nv,))
-            for name in ("q", "qd", "u", "e_pos", "e_ori")
-        }
-        goal_buf, lam_buf = np.empty(shape, dtype=np.int32), np.empty(shape)
-        reset_buf, fallback_buf = np.empty(shape, dtype=bool), np.empty(shape, dtype=bool)
+        # Step-major buffers: each step fills one contiguous (B, ...) block.
+        J_all, X_all = np.empty((n, B, 6, nv)), np.empty((n, B, 7))
+        rec = {name: np.empty((n, B, nv)) for name in ("q", "qd", "u")}
+        ev_all = np.empty((n, B, 2, 3))  # e_pos and e_ori, stacked
+        goal_buf, lam_buf = np.empty((n, B), dtype=np.int32), np.empty((n, B))
+        reset_buf, fallback_buf = np.empty((n, B), dtype=bool), np.zeros((n, B), dtype=bool)
+        goal_buf[:], lam_buf[:], reset_buf[:] = self.goal, self.lam, self.reset  # until the next event
         updates, events = self.updates, self.events
-        dt, v_max, q_lo, q_hi = self.dt, self.v_max, self.q_lo, self.q_hi
+        dt, q_lo, q_hi = self.dt, self.q_lo, self.q_hi
+        v_hi = self.v_max
+        v_lo = -v_hi
+        maximum, minimum, matmul, solve1, subtract = (
+            np.maximum,
+            np.minimum,
+            np.matmul,
+            control.solve1,
+            np.subtract,
+        )
+        orientation_error = control.orientation_error_scalar
         any_adaptive, any_scale = bool(self.adaptive.any()), bool(self.scale.any())
         q = self.q
 
         for j in range(n):
-            for i, ev in events.get(k0 + j, ()):
-                self._apply(i, ev)
-            reset = self.reset
+            if k0 + j in events:
+                for i, ev in events[k0 + j]:
+                    self._apply(i, ev)
+                self._derive()
+                goal_buf[j:], lam_buf[j:], reset_buf[j:] = self.goal, self.lam, self.reset
+            Jv, Xv = J_all[j], X_all[j]
             for i, (update, q_i) in enumerate(zip(updates, q, strict=True)):
-                J_all[i, j], X_all[i, j] = update(q_i)
-            J, X = J_all[:, j], X_all[:, j]
+                Jv[i], Xv[i] = update(q_i)
 
-            e_pos = self.goal_xyz - X[:, :3]
-            e_ori = control.orientation_error(self.goal_quat, X[:, _WXYZ])
-            lam_k = self.lam
+            ev = ev_all[j]
+            subtract(self.goal_xyz, Xv[:, :3], out=ev[:, 0])
+            # The quaternion error run by run on floats: cheaper than ~25 numpy calls on (B, 3) arrays,
+            # and the same bits as control.orientation_error.
+            ev[:, 1] = [
+                orientation_error(*g, x[6], x[3], x[4], x[5])
+                for g, x in zip(self.goal_wxyz, Xv.tolist(), strict=True)
+            ]
+            K0, K1, K2 = self.K_cols  # control.weighted_error, both blocks at once: (B, 2, 3) → (B, 6)
+            e = ((K0 * ev[..., 0:1] + K1 * ev[..., 1:2]) + K2 * ev[..., 2:3]).reshape(B, 6)
+            lam_k, D, check = self.lam, self.D, self.check
             if any_adaptive:
-                sigma_min = np.linalg.svd(J, compute_uv=False)[:, -1]
+                sigma_min = np.linalg.svd(Jv, compute_uv=False)[:, -1]
                 lam_k = np.where(
                     self.adaptive, control.adaptive_lambda(sigma_min, self.lam_max, self.eps), lam_k
                 )
-            e = control.weighted_error(e_pos, e_ori, self.K_p, self.K_o)
-            u, fallback = control.dls(J, e, lam_k)
+                damping = 2.0 * (lam_k * lam_k)
+                D = damping[:, None, None] * control.eye(6)
+                check = control.needs_fallback_check(damping, self.frob2_bound).any()
+                lam_buf[j] = lam_k
+            if check:  # some λ small enough that J Jᵀ + 2λ²I may be singular: the full DLS
+                u, fallback_buf[j] = control.dls(Jv, e, lam_k, self.frob2_bound)
+            else:  # control.dls without the fallback test, which cannot trigger
+                Jt = Jv.transpose(0, 2, 1)
+                A = matmul(Jv, Jt)
+                A += D
+                u = matmul(Jt, solve1(A, e)[:, :, None])[:, :, 0]  # control.solve_dls
+            reset = self.reset
             if reset.any():
                 u = np.where(reset[:, None], self.gain * (self.q_reset - q), u)
-                fallback = fallback & ~reset
-            qd = np.clip(u, -v_max, v_max)
+                fallback_buf[j] &= ~reset
+            qd = minimum(maximum(u, v_lo), v_hi)  # np.clip(u, −v, v)
             if any_scale:
-                qd = np.where(self.scale[:, None], control.limit_scale(u, v_max).qd, qd)
+                qd = np.where(self.scale[:, None], control.limit_scale(u, v_hi).qd, qd)
 
-            rec["q"][:, j], rec["qd"][:, j], rec["u"][:, j] = q, qd, u
-            rec["e_pos"][:, j], rec["e_ori"][:, j] = e_pos, e_ori
-            goal_buf[:, j], lam_buf[:, j], reset_buf[:, j], fallback_buf[:, j] = (
-                self.goal,
-                lam_k,
-                reset,
-                fallback,
-            )
-            q = np.clip(q + dt * qd, q_lo, q_hi)
+            rec["q"][j], rec["qd"][j], rec["u"][j] = q, qd, u
+            q = minimum(maximum(q + dt * qd, q_lo), q_hi)  # np.clip(q + dt·qd, q_lo, q_hi)
 
         self.q = q
+        # Run-major again, contiguous per run, for _finish and the recorders.
         return _Raw(
-            **rec,
-            X=X_all,
-            J=J_all,
-            goal=goal_buf,
-            lam=lam_buf,
-            reset=reset_buf,
-            fallback=fallback_buf,
+            **{name: _run_major(a) for name, a in rec.items()},
+            e_pos=_run_major(ev_all[:, :, 0]),
+            e_ori=_run_major(ev_all[:, :, 1]),
+            X=_run_major(X_all),
+            J=_run_major(J_all),
+            goal=_run_major(goal_buf),
+            lam=_run_major(lam_buf),
+            reset=_run_major(reset_buf),
+            fallback=_run_major(fallback_buf),
             q_end=q.copy(),
         )
+
+
+def _run_major(a: np.ndarray) -> np.ndarray:
+    """(n, B, ...) → (B, n, ...), C-contiguous."""
+    return np.ascontiguousarray(np.swapaxes(a, 0, 1))
 
 
 def run_arrays(plans: list[Plan], chunk_steps: int = CHUNK_STEPS) -> tuple[list[Chunk], list[Final]]:
