@@ -18,7 +18,7 @@ DT_S = 0.002
 
 
 def reference_step(plan, q, goal, lam, K_p, K_o, v_max, scale):
-    """One step of SPEC §1 from q: returns e_pos, e_ori, u, qd, q_next, σ."""
+    """One step of SPEC §1 from q: returns e_pos, e_ori, u, qd, q_next, σ, [w, w_position, w_orientation]."""
     model = plan.robot.model
     data = model.createData()
     tool, base = model.getFrameId(plan.robot.tool_frame), plan.robot.base_frame_id
@@ -48,7 +48,8 @@ def reference_step(plan, q, goal, lam, K_p, K_o, v_max, scale):
     else:
         qd = np.clip(u, -v_max, v_max)
     q_next = np.clip(q + DT_S * qd, plan.q_lower, plan.q_upper)
-    return e_pos, e_ori, u, qd, q_next, np.linalg.svd(J, compute_uv=False)
+    gauges = [np.sqrt(np.linalg.det(M @ M.T)) for M in (J, J[:3], J[3:])]
+    return e_pos, e_ori, u, qd, q_next, np.linalg.svd(J, compute_uv=False), np.array(gauges)
 
 
 def random_scenario(rng, model):
@@ -83,11 +84,35 @@ def test_fast_path_matches_plain_reference(model, batch):
             ref = reference_step(
                 plan, c.q[k], plan.initial_goal, plan.lam, K_p, K_o, plan.v_max_rad_s, plan.scale_limit
             )
-            got = (c.e_pos[k], c.e_ori[k], c.u[k], c.qd[k], c.q[k + 1] if k + 1 < STEPS else None, c.sigma[k])
-            for name, a, b in zip(("e_pos", "e_ori", "u", "qd", "q_next", "sigma"), got, ref, strict=True):
+            q_next = c.q[k + 1] if k + 1 < STEPS else None
+            gauges = np.array([c.w[k], c.w_position[k], c.w_orientation[k]])
+            got = (c.e_pos[k], c.e_ori[k], c.u[k], c.qd[k], q_next, c.sigma[k], gauges)
+            names = ("e_pos", "e_ori", "u", "qd", "q_next", "sigma", "w")
+            for name, a, b in zip(names, got, ref, strict=True):
                 if a is None:
                     continue
                 scale = max(1.0, float(np.abs(b).max()))
                 assert np.abs(a - b).max() <= 1e-12 * scale, (model, k, name, a, b)
+            assert c.kappa[k] == pytest.approx(ref[5][0] / ref[5][-1], rel=1e-9)
             saturated += bool(c.saturated[k])
     assert saturated > 0  # the limits were exercised, not only the unsaturated path
+
+
+def test_fallback_steps_take_the_svd_pseudoinverse():
+    """λ = 0 from singular_2: the steps flagged as fallbacks command pinv(J)·e; the others solve J u = e."""
+    data = {
+        "simulation": {"dt": DT_S, "duration": 20 * DT_S, "initial": ["pi/3", 0, 0, "-pi/2", 0, 0]},
+        "controller": {"lambda": 0.0, "weights": {"orientation": [1, 1, 1]}},
+        "robot": {"model": "ur3e", "joint_velocity_limit": 100.0},
+        "targets": {"goal": {"joints": [0.9, -0.4, 0.5, -1.2, 0.3, 0.2]}},
+    }
+    plan = build_plan(validate(data, "fallback.yaml"))
+    (c,), _ = run_arrays([plan])
+    assert c.fallback[0] and not c.fallback.all()
+    for k in range(len(c)):
+        e = np.concatenate([c.e_pos[k], c.e_ori[k]])
+        if c.fallback[k]:
+            expected = np.linalg.pinv(c.J[k], rcond=1e-12) @ e
+            assert np.abs(c.u[k] - expected).max() <= 1e-9 * max(1.0, np.abs(expected).max())
+        else:
+            assert np.abs(c.J[k] @ c.u[k] - e).max() <= 1e-6 * max(1.0, np.abs(e).max())

@@ -1,20 +1,13 @@
-"""The control law of SPEC §1, as pure functions.
+"""The control law of SPEC §1, as pure numpy functions: the reference implementation.
 
-Every function takes arrays with any leading batch shape ``(...)``: one sample, or many runs stepped
-together by the simulation. Quaternions are ``[w, x, y, z]`` (scalar first, as the exercise writes them).
+Every function takes arrays with any leading batch shape ``(...)``: one sample, or many. Quaternions are
+``[w, x, y, z]`` (scalar first, as the exercise writes them). The simulation steps with kernel.py, the
+same law compiled, and tests/test_fast_path.py checks the two agree; these functions serve the tests,
+the final errors of a run, ``urvel check`` and the recorders.
 
-A run must give the same bits alone or inside a batch, so the arithmetic here is chosen to round the same
-whatever the batch size or memory layout:
-- elementwise ufuncs (+ − × ÷ √) are correctly rounded, so they are written out per component, in a
-  fixed order, instead of einsum, cross or small matmuls (whose kernels pick an order by size);
-- reductions over small axes are written as explicit sums for the same reason;
-- the 6×6 linear algebra (J Jᵀ, solve, Jᵀy, SVD) runs per matrix in LAPACK/BLAS, on matrices of the same
-  layout, which gives the same bits for a batch of one or of many;
-- atan2 is libm's (``math.atan2``) everywhere: numpy's SIMD arctan2 rounds differently in the last bit,
-  and the single-run loop works on Python floats.
-``*_scalar`` functions are the same law on Python floats for one run; the simulation uses them when a run
-is stepped alone (numpy calls cost about 0.5 µs each, a float operation about 20 ns). They mirror the
-array functions operation for operation, and tests/test_fast_path.py checks the two agree bit for bit.
+The arithmetic is written per component in a fixed order (no einsum, cross or small matmuls, whose
+kernels pick an order by size), so a result does not depend on the batch it was computed in; atan2 is
+libm's (``math.atan2``), as in the kernel: numpy's SIMD arctan2 rounds differently in the last bit.
 """
 
 from __future__ import annotations
@@ -29,10 +22,9 @@ THETA_EPS_RAD = 1e-10  # below this angle the orientation error is zero
 FALLBACK_RATIO = 1e-12  # eigenvalue ratio of (J Jᵀ + 2λ²I) below which DLS falls back to the SVD pinv
 # The cheap tests that rule a fallback out keep this margin from FALLBACK_RATIO, so rounding in them can
 # never decide a case that the exact eigenvalue test would decide differently.
-_SAFE_MARGIN = 10.0
+SAFE_MARGIN = 10.0
 
 _atan2 = math.atan2
-_sqrt = math.sqrt
 
 
 def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -71,23 +63,6 @@ def orientation_error(quat_desired: np.ndarray, quat_current: np.ndarray) -> np.
     return scale[..., None] * v_e
 
 
-def orientation_error_scalar(
-    w_d: float, x_d: float, y_d: float, z_d: float, w_c: float, x_c: float, y_c: float, z_c: float
-) -> tuple[float, float, float]:
-    """``orientation_error`` for one pair, on floats: desired [w, x, y, z], then current [w, x, y, z]."""
-    x_c, y_c, z_c = -x_c, -y_c, -z_c
-    w_e = w_d * w_c - ((x_d * x_c + y_d * y_c) + z_d * z_c)
-    v_x = (w_d * x_c + w_c * x_d) + (y_d * z_c - z_d * y_c)
-    v_y = (w_d * y_c + w_c * y_d) + (z_d * x_c - x_d * z_c)
-    v_z = (w_d * z_c + w_c * z_d) + (x_d * y_c - y_d * x_c)
-    if w_e < 0:
-        w_e, v_x, v_y, v_z = -w_e, -v_x, -v_y, -v_z
-    nv = _sqrt((v_x * v_x + v_y * v_y) + v_z * v_z)
-    theta = 2.0 * _atan2(nv, w_e)
-    scale = 0.0 if theta < THETA_EPS_RAD else theta / nv
-    return scale * v_x, scale * v_y, scale * v_z
-
-
 def matvec3(K: np.ndarray, v: np.ndarray) -> np.ndarray:
     """K v for (..., 3, 3) and (..., 3), row i as (K_i0 v_0 + K_i1 v_1) + K_i2 v_2."""
     return (K[..., 0] * v[..., 0:1] + K[..., 1] * v[..., 1:2]) + K[..., 2] * v[..., 2:3]
@@ -107,23 +82,6 @@ def weighted_error(
     )
     e = matvec3(K, np.stack(np.broadcast_arrays(e_pos, e_ori), axis=-2))  # both blocks at once: (..., 2, 3)
     return e.reshape(e.shape[:-2] + (6,))
-
-
-def weighted_error_scalar(
-    e_pos: tuple[float, float, float],
-    e_ori: tuple[float, float, float],
-    K_position: tuple[float, ...],
-    K_orientation: tuple[float, ...],
-) -> list[float]:
-    """``weighted_error`` for one sample on floats; K_* are the 9 entries, row-major."""
-    out = []
-    for (a, b, c), K in ((e_pos, K_position), (e_ori, K_orientation)):
-        out += [
-            (K[0] * a + K[1] * b) + K[2] * c,
-            (K[3] * a + K[4] * b) + K[5] * c,
-            (K[6] * a + K[7] * b) + K[8] * c,
-        ]
-    return out
 
 
 class DLSResult(NamedTuple):
@@ -157,7 +115,7 @@ def needs_fallback_check(damping: np.ndarray | float, frob2_bound: np.ndarray | 
     ratio is at least 2λ² / (bound + 2λ²).
     """
     damping = np.asarray(damping, dtype=float)
-    return damping < _SAFE_MARGIN * FALLBACK_RATIO * (frob2_bound + damping)
+    return damping < SAFE_MARGIN * FALLBACK_RATIO * (frob2_bound + damping)
 
 
 def fallback_mask(A: np.ndarray, frob2: np.ndarray, damping: np.ndarray) -> np.ndarray:
@@ -176,7 +134,7 @@ def fallback_mask(A: np.ndarray, frob2: np.ndarray, damping: np.ndarray) -> np.n
     with np.errstate(all="ignore"):
         tr = np.trace(sub, axis1=-2, axis2=-1)
         det = _umath_linalg.det(sub)
-        unsure = ~(det >= _SAFE_MARGIN * FALLBACK_RATIO * tr**n)
+        unsure = ~(det >= SAFE_MARGIN * FALLBACK_RATIO * tr**n)
     if np.any(unsure):
         eig = np.linalg.eigvalsh(sub[unsure])
         fallback.reshape(-1)[idx[unsure]] = eig[..., 0] < FALLBACK_RATIO * eig[..., -1]
@@ -231,14 +189,6 @@ def adaptive_lambda(sigma_min: np.ndarray, lambda_max: np.ndarray, sigma_thresho
     return np.where(sigma_min < sigma_threshold, lambda_max * np.sqrt(1.0 - ratio * ratio), 0.0)
 
 
-def adaptive_lambda_scalar(sigma_min: float, lambda_max: float, sigma_threshold: float) -> float:
-    """``adaptive_lambda`` on floats."""
-    if not sigma_min < sigma_threshold:
-        return 0.0
-    ratio = min(sigma_min / sigma_threshold, 1.0)
-    return lambda_max * _sqrt(1.0 - ratio * ratio)
-
-
 class Limited(NamedTuple):
     qd: np.ndarray  # (..., nv) joint velocity after the limit [rad/s]
     saturated: np.ndarray  # (...,) bool: the limit changed u
@@ -248,18 +198,6 @@ def limit_clip(u: np.ndarray, v_max: np.ndarray) -> Limited:
     """qd_i = clip(u_i, −v_i, v_i): the exercise's safety node. It bounds each joint, not the direction."""
     qd = np.clip(u, -v_max, v_max)
     return Limited(qd, np.any(qd != u, axis=-1))
-
-
-def limit_clip_scalar(u: list[float], v_max: list[float]) -> list[float]:
-    """``limit_clip`` on floats (max then min, as np.clip; NaN passes through as it does there)."""
-    out = []
-    for x, v in zip(u, v_max, strict=True):
-        if x < -v:
-            x = -v
-        if x > v:
-            x = v
-        out.append(x)
-    return out
 
 
 def scale_factor(u: np.ndarray, v_max: np.ndarray) -> np.ndarray:
@@ -272,16 +210,6 @@ def limit_scale(u: np.ndarray, v_max: np.ndarray) -> Limited:
     """qd = s·u with s = min(1, min_i v_i/|u_i|): keeps the direction of u."""
     s = scale_factor(u, v_max)
     return Limited(s[..., None] * u, s < 1.0)
-
-
-def limit_scale_scalar(u: list[float], v_max: list[float]) -> list[float]:
-    """``limit_scale`` on floats."""
-    s = 1.0
-    for x, v in zip(u, v_max, strict=True):
-        r = v / abs(x) if x != 0 else math.inf
-        if r < s:
-            s = r
-    return [s * x for x in u]
 
 
 class Manipulability(NamedTuple):

@@ -1,0 +1,295 @@
+"""urvel's speed and memory benchmark (`make bench`): every figure beside the Pinocchio floor of the same run.
+
+The machine is shared and noisy, so each figure is the median of several repeats and is shown as a ratio
+to the floor measured in this process, in this run: ratios are stable where absolute times are not.
+
+    floor       computeJointJacobians + updateFramePlacements + getFrameJacobian(LOCAL_WORLD_ALIGNED) on
+                the exercise run's own configurations, in µs/step
+    single      the exercise scenario, one run, no MCAP/.rrd (summary.json and series.npz are written)
+    recorded    the same with MCAP and .rrd
+    sweep       32 λ variants of the exercise, no recording, stepped as one batch: µs per run-step
+    jobs        the same sweep with --jobs 2 against --jobs 1: throughput ratio
+    peers       the same task in roboticstoolbox-python, pink and a naive numpy loop (tests/bench/peers.py)
+    memory      peak RSS of a recorded run of 10 000 steps against 1 000 000 steps (subprocesses)
+    start-up    `urvel run --help` and a 1-step run, wall time (subprocesses)
+
+Run: make bench   (or .venv/bin/python tests/bench/bench.py [--out bench.json] [--skip-peers])
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from urvel.plan import build_plan
+from urvel.runner import Outputs, run_plans
+from urvel.scenario import load
+from urvel.simulate import run_arrays
+from urvel.sweep import plan_sweep, run_sweep
+
+ROOT = Path(__file__).resolve().parents[2]
+EXERCISE = ROOT / "configs" / "exercise_5_4.yaml"
+URVEL = Path(sys.executable).with_name("urvel")
+SWEEP_LAMBDAS = [0.0, *np.geomspace(1e-3, 0.2, 31).round(6).tolist()]  # 32 values, 0 (the fallback) first
+TARGETS = {  # name: (what is compared, bound, "max" or "min")
+    "single": ("single / floor", 8.0, "max"),
+    "recorded": ("recorded / single", 2.0, "max"),
+    "sweep": ("sweep per run-step / floor", 3.0, "max"),
+    "jobs": ("jobs 2 / jobs 1 throughput", 1.7, "min"),
+    "memory": ("RSS 1M steps / RSS 10k steps", 2.0, "max"),
+    "peers": ("each peer / urvel single", 5.0, "min"),
+}
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def exercise_plan(overrides: list[str] = ()):
+    scenario, _ = load(EXERCISE, list(overrides))
+    return build_plan(scenario, str(EXERCISE), EXERCISE.parent)
+
+
+class Floor:
+    """The bare Pinocchio loop on fixed configurations; measured again between the other items."""
+
+    def __init__(self, plan, q: np.ndarray):
+        self.model = plan.robot.model
+        self.data = self.model.createData()
+        self.tool = plan.robot.tool_frame_id
+        self.q = [np.ascontiguousarray(x) for x in q]
+        self.samples: list[float] = []
+
+    def measure(self, repeats: int = 3) -> float:
+        model, data, tool, rf = self.model, self.data, self.tool, pin.LOCAL_WORLD_ALIGNED
+
+        def loop():
+            for q in self.q:
+                pin.computeJointJacobians(model, data, q)
+                pin.updateFramePlacements(model, data)
+                pin.getFrameJacobian(model, data, tool, rf)
+
+        us = median_time(loop, repeats) / len(self.q) * 1e6
+        self.samples.append(us)
+        return us
+
+    @property
+    def us_per_step(self) -> float:
+        return statistics.median(self.samples)
+
+
+def bench_runs(plan, tmp: Path, repeats: int) -> dict:
+    """µs/step of the exercise, as `urvel run` does it, without and with the recorders."""
+    out = {}
+    for name, outputs, n in (("single", Outputs(mcap=False, rrd=False), repeats), ("recorded", Outputs(), 3)):
+        folder = tmp / name
+        out[name] = median_time(lambda o=outputs, f=folder: run_plans([plan], [f], o), n) / plan.n_steps * 1e6
+    return out
+
+
+def bench_sweep(tmp: Path, jobs: int, repeats: int) -> float:
+    """Wall seconds of a 32-variant λ sweep of the exercise, no recording."""
+    values = ",".join(str(v) for v in SWEEP_LAMBDAS)
+    sweep = plan_sweep("lambda", EXERCISE, values)
+    return median_time(lambda: run_sweep(sweep, tmp / f"sweep{jobs}", jobs=jobs, progress=False), repeats)
+
+
+def peak_rss_mb(args: list[str]) -> tuple[float, float]:
+    """Run `urvel ARGS` in a subprocess; return its peak RSS [MB] and wall time [s]."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([str(URVEL), *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise SystemExit(f"bench: urvel {' '.join(args)} failed: {proc.stderr.read().decode()}")
+    return usage.ru_maxrss / 1024, wall
+
+
+def bench_memory(tmp: Path) -> dict:
+    out = {}
+    for steps in (10_000, 1_000_000):
+        folder = tmp / f"mem{steps}"
+        overrides = ["--set", f"simulation.duration={steps * 0.002}", "--set", "schedule=[]"]
+        rss, wall = peak_rss_mb(["run", str(EXERCISE), "--out", str(folder), *overrides])
+        sizes = {p.name: p.stat().st_size for p in folder.iterdir()}
+        out[steps] = {"peak_rss_mb": rss, "wall_s": wall, "bytes": sizes}
+        for p in folder.iterdir():  # a million recorded steps is about 0.7 GB
+            p.unlink()
+    return out
+
+
+def bench_startup(tmp: Path) -> dict:
+    one_step = ["run", str(EXERCISE), "--out", str(tmp / "one"), "--set", "simulation.duration=0.002"]
+    one_step += ["--set", "schedule=[]"]
+    return {
+        "help_s": statistics.median(peak_rss_mb(["run", "--help"])[1] for _ in range(3)),
+        "one_step_run_s": statistics.median(peak_rss_mb(one_step)[1] for _ in range(3)),
+    }
+
+
+def bench_peers() -> list[dict]:
+    sys.path.insert(0, str(Path(__file__).parent))
+    import peers
+
+    return peers.run_all()
+
+
+def verdict(key: str, value: float) -> str:
+    _, bound, kind = TARGETS[key]
+    ok = value <= bound if kind == "max" else value >= bound
+    return f"{'met' if ok else 'NOT met'} ({'≤' if kind == 'max' else '≥'} {bound:g})"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("bench.json"))
+    parser.add_argument("--skip-peers", action="store_true", help="leave out the peer libraries")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    plan = exercise_plan()
+    (chunk,), _ = run_arrays([plan])
+    floor = Floor(plan, chunk.q)
+    floor.measure(args.repeats)
+    result: dict = {
+        "machine": {
+            "cpu": _cpu_name(),
+            "cores": os.cpu_count(),
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "pinocchio": pin.__version__,
+        },
+        "steps": plan.n_steps,
+    }
+    with tempfile.TemporaryDirectory() as tmp_name:
+        tmp = Path(tmp_name)
+        console.print("[dim]single and recorded runs …[/]")
+        runs = bench_runs(plan, tmp, args.repeats)
+        floor.measure()
+        console.print("[dim]32-variant λ sweep, --jobs 1 and --jobs 2 …[/]")
+        sweep_1 = bench_sweep(tmp, 1, 3)
+        floor.measure()
+        sweep_2 = bench_sweep(tmp, 2, 3)
+        floor.measure()
+        console.print("[dim]memory: 10 000 and 1 000 000 recorded steps …[/]")
+        memory = bench_memory(tmp)
+        startup = bench_startup(tmp)
+        floor.measure()
+    peer_rows = [] if args.skip_peers else (console.print("[dim]peers …[/]"), bench_peers())[1]
+
+    f = floor.us_per_step
+    run_steps = len(SWEEP_LAMBDAS) * plan.n_steps
+    sweep_us = sweep_1 / run_steps * 1e6
+    ratios = {
+        "single": runs["single"] / f,
+        "recorded": runs["recorded"] / runs["single"],
+        "sweep": sweep_us / f,
+        "jobs": sweep_1 / sweep_2,
+        "memory": memory[1_000_000]["peak_rss_mb"] / memory[10_000]["peak_rss_mb"],
+    }
+    ok_peers = [p for p in peer_rows if p.get("status") == "ok"]
+    if ok_peers:
+        ratios["peers"] = min(p["us_per_step"] for p in ok_peers) / runs["single"]
+    result.update(
+        floor_us_per_step=f,
+        floor_samples_us=floor.samples,
+        single_us_per_step=runs["single"],
+        recorded_us_per_step=runs["recorded"],
+        sweep_variants=len(SWEEP_LAMBDAS),
+        sweep_us_per_run_step=sweep_us,
+        sweep_jobs1_s=sweep_1,
+        sweep_jobs2_s=sweep_2,
+        memory=memory,
+        startup=startup,
+        peers=peer_rows,
+        ratios=ratios,
+        targets={k: verdict(k, v) for k, v in ratios.items()},
+    )
+    args.out.write_text(json.dumps(result, indent=2, default=str) + "\n")
+
+    table = Table(title=f"urvel bench: exercise scenario, {plan.n_steps} steps; {result['machine']['cpu']}")
+    for col in ("item", "measured", "× floor", "target"):
+        table.add_column(col, justify="left" if col in ("item", "target") else "right")
+    table.add_row("floor (Pinocchio)", f"{f:.2f} µs/step", "1.0", "")
+    table.add_row(
+        "single run",
+        f"{runs['single']:.2f} µs/step",
+        f"{ratios['single']:.1f}",
+        verdict("single", ratios["single"]),
+    )
+    table.add_row(
+        "single run recorded",
+        f"{runs['recorded']:.2f} µs/step",
+        f"{runs['recorded'] / f:.1f}",
+        f"{ratios['recorded']:.2f}× single: {verdict('recorded', ratios['recorded'])}",
+    )
+    table.add_row(
+        "sweep, 32 λ, --jobs 1",
+        f"{sweep_us:.2f} µs/run-step",
+        f"{ratios['sweep']:.1f}",
+        verdict("sweep", ratios["sweep"]),
+    )
+    table.add_row(
+        "sweep, --jobs 2",
+        f"{sweep_2:.1f} s vs {sweep_1:.1f} s",
+        "",
+        f"{ratios['jobs']:.2f}× throughput: {verdict('jobs', ratios['jobs'])}",
+    )
+    for p in peer_rows:
+        if p.get("status") == "ok":
+            us = p["us_per_step"]
+            table.add_row(
+                f"peer: {p['name']}",
+                f"{us:.1f} µs/step",
+                f"{us / f:.1f}",
+                f"urvel {us / runs['single']:.1f}× faster: {'met' if us / runs['single'] >= 5 else 'NOT met'} (≥ 5)",
+            )
+        else:
+            table.add_row(f"peer: {p['name']}", "unavailable", "", p.get("reason", "")[:60])
+    m10k, m1m = memory[10_000], memory[1_000_000]
+    table.add_row(
+        "memory, recorded",
+        f"{m10k['peak_rss_mb']:.0f} MB → {m1m['peak_rss_mb']:.0f} MB",
+        "",
+        f"10k → 1M steps {ratios['memory']:.2f}×: {verdict('memory', ratios['memory'])}",
+    )
+    table.add_row(
+        "start-up", f"--help {startup['help_s']:.2f} s, 1 step {startup['one_step_run_s']:.2f} s", "", ""
+    )
+    console.print(table)
+    console.print(f"written {args.out}")
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+if __name__ == "__main__":  # the sweep's worker processes import this file: keep the entry point guarded
+    main()
