@@ -28,7 +28,11 @@ lint: $(STAMP)  ## ruff check and format check
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-bench: $(STAMP)  ## speed and memory benchmark: prints ratios, writes bench.json
+$(VENV)/.bench-installed: $(STAMP)
+	$(BIN)/pip install -q -e '.[dev,bench]'
+	touch $@
+
+bench: $(VENV)/.bench-installed  ## speed and memory benchmark, with the peer libraries: prints ratios, writes bench.json
 	$(BIN)/python tests/bench/bench.py
 
 clean:  ## remove the virtual environment and caches

@@ -22,6 +22,8 @@ from urvel.recorders.rerun import (
     RerunRecorder,
     manipulability_ellipsoid,
     recording_id,
+    series_colors,
+    series_names,
     view,
 )
 from urvel.robots import ur_description_dir
@@ -368,3 +370,14 @@ def test_view_runs_this_environments_rerun_viewer(monkeypatch, tmp_path):
     env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path / "c"), "XDG_DATA_HOME": str(tmp_path / "d")}
     version = subprocess.run([*cmd[:-1], "--version"], env=env, capture_output=True, text=True, timeout=60)
     assert version.returncode == 0 and rr.__version__ in version.stdout
+
+
+def test_each_plotted_line_has_its_own_colour_and_a_joint_keeps_it_across_plots():
+    joints = [f"joint_{i}" for i in range(6)]
+    names, colors = series_names(joints), series_colors(joints)
+    assert names.keys() == colors.keys()
+    for path, lines in names.items():
+        assert len(colors[path]) == len(lines) == len(set(colors[path])), path
+    assert colors["q"] == colors["qd"] == colors["u"]
+    shared = colors["manipulability/position"] + colors["manipulability/full"] + colors["sigma_min"]
+    assert len(set(shared)) == 3  # the three lines of the "w_position, w, σ_min" plot

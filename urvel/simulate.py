@@ -6,7 +6,8 @@ batch. A run alone is a batch of one, so it gives the same bits alone as inside 
 
 Only what feeds the next step is computed inside the loop. What is read off the samples afterwards (the
 saturation flags, the position-limit hits and the monitoring quantities σ, w, κ) is computed once per
-chunk, batched over its steps, by ``_finish``, on a second thread while the next chunk steps.
+chunk, batched over its steps, by ``_finish`` and ``_monitor``; the monitoring runs on a second thread
+while the next chunk steps.
 Nothing here does I/O or reads the clock; the loop yields Chunks of samples and nothing else.
 """
 
@@ -78,25 +79,26 @@ class Simulation:
         plans = self.plans
         N = plans[0].n_steps
         stepper = _Stepper(plans)
-        # _finish of a chunk (mostly the SVDs, in LAPACK without the GIL) runs on a second thread while
-        # this one steps the next chunk; the chunks still come out in order, with the same bits.
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-finish") as pool:
-            pending: tuple[Future, int] | None = None
+        # The monitoring quantities of a chunk (kernel.monitor, which runs without the GIL) are computed on
+        # a second thread while this one steps the next chunk. Everything else stays on this thread, so
+        # the two never wait for each other's GIL; the chunks come out in order, with the same bits.
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-monitor") as pool:
+            pending: tuple[_Raw, int, Future] | None = None
             for k0 in range(0, N, self.chunk_steps):
                 n = min(self.chunk_steps, N - k0)
                 raw = stepper.run(k0, n)
                 if pending is not None:
                     yield self._deliver(*pending)
-                pending = pool.submit(_finish, plans, raw, k0), k0 + n
+                pending = raw, k0, pool.submit(_monitor, raw.J)
             if pending is not None:
                 yield self._deliver(*pending)
         self.final = [
             self._final(p, q, g) for p, q, g in zip(plans, stepper.q_now(), stepper.goal_now(), strict=True)
         ]
 
-    def _deliver(self, finished: Future, steps_done: int) -> list[Chunk]:
-        chunks = finished.result()
-        self.steps_done = steps_done
+    def _deliver(self, raw: _Raw, k0: int, monitoring: Future) -> list[Chunk]:
+        chunks = _finish(self.plans, raw, k0, monitoring.result())
+        self.steps_done = k0 + raw.q.shape[1]
         return chunks
 
     def _final(self, plan: Plan, q: np.ndarray, goal: int) -> Final:
@@ -108,8 +110,20 @@ class Simulation:
         return Final(plan.n_steps, q.copy(), X, e_pos, e_ori, goal)
 
 
-def _finish(plans: list[Plan], r: _Raw, k0: int) -> list[Chunk]:
-    """The Chunks of one stepped chunk: flags and monitoring quantities, batched over runs and steps."""
+def _monitor(J: np.ndarray) -> control.Manipulability:
+    """σ, w, w_position, w_orientation and κ of every J (B, n, 6, nv) of a chunk (kernel.monitor)."""
+    shape, flat = J.shape[:2], J.reshape(-1, *J.shape[2:])
+    M = flat.shape[0]
+    sigma = np.empty((M, min(J.shape[2:])))
+    w, w_position, w_orientation, kappa = (np.empty(M) for _ in range(4))
+    kernel.monitor(flat, sigma, w, w_position, w_orientation, kappa)
+    return control.Manipulability(
+        *(a.reshape(shape + a.shape[1:]) for a in (w, w_position, w_orientation, sigma, kappa))
+    )
+
+
+def _finish(plans: list[Plan], r: _Raw, k0: int, m: control.Manipulability) -> list[Chunk]:
+    """The Chunks of one stepped chunk: the flags, batched over runs and steps, and the monitoring ``m``."""
     B, n = r.q.shape[:2]
     dt = np.array([p.dt_s for p in plans])[:, None, None]
     # The loop stored q_{k+1} = clamp(q_k + dt·qd_k); the same elementwise operations give the unclamped
@@ -122,13 +136,6 @@ def _finish(plans: list[Plan], r: _Raw, k0: int) -> list[Chunk]:
             saturated[i] = control.scale_factor(r.u[i], p.v_max_rad_s) < 1.0
         else:
             saturated[i] = np.any(r.qd[i] != r.u[i], axis=-1)
-    J = r.J.reshape(B * n, *r.J.shape[2:])
-    sigma = np.empty((B * n, min(J.shape[1:])))
-    w, w_position, w_orientation, kappa = (np.empty(B * n) for _ in range(4))
-    kernel.monitor(J, sigma, w, w_position, w_orientation, kappa)
-    m = control.Manipulability(
-        *(a.reshape(B, n, *a.shape[1:]) for a in (w, w_position, w_orientation, sigma, kappa))
-    )
     steps = np.arange(k0, k0 + n, dtype=np.int64)
     return [
         Chunk(

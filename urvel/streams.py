@@ -61,6 +61,6 @@ class Final:
 
 
 def concat(chunks: list[Chunk]) -> Chunk:
-    """Join chunks into one (for tests and small analyses; runs stream instead)."""
+    """Join chunks into one (for tests, small analyses, and the Rerun recorder's send batches)."""
     fields = Chunk.__dataclass_fields__
     return Chunk(**{f: np.concatenate([getattr(c, f) for c in chunks]) for f in fields})

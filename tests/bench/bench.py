@@ -111,15 +111,26 @@ def bench_sweep(tmp: Path, jobs: int, repeats: int) -> float:
 
 
 def peak_rss_mb(args: list[str]) -> tuple[float, float]:
-    """Run `urvel ARGS` in a subprocess; return its peak RSS [MB] and wall time [s]."""
+    """Run `urvel ARGS` in a subprocess; return its peak RSS [MB] and wall time [s].
+
+    The peak is the child's VmHWM, polled from /proc while it runs: getrusage's ru_maxrss would report
+    at least this (large) process's RSS, which a forked child inherits across exec.
+    """
     t0 = time.perf_counter()
     proc = subprocess.Popen([str(URVEL), *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(proc.pid, 0)
+    status, peak_kb = Path(f"/proc/{proc.pid}/status"), 0
+    while proc.poll() is None:
+        try:
+            for line in status.read_text().splitlines():
+                if line.startswith("VmHWM:"):
+                    peak_kb = max(peak_kb, int(line.split()[1]))
+        except (OSError, ValueError):  # the child exited between poll() and the read
+            pass
+        time.sleep(0.01)
     wall = time.perf_counter() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise SystemExit(f"bench: urvel {' '.join(args)} failed: {proc.stderr.read().decode()}")
-    return usage.ru_maxrss / 1024, wall
+    return peak_kb / 1024, wall
 
 
 def bench_memory(tmp: Path) -> dict:

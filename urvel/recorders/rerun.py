@@ -35,11 +35,12 @@ from urvel.recorders.base import commit, discard, temp_path
 from urvel.recorders.links import LinkTree, Visual, parse_urdf, quat_xyzw_from_matrix
 from urvel.robots import package_share_dir
 from urvel.scenario import dump
-from urvel.streams import Chunk, Final
+from urvel.streams import Chunk, Final, concat
 
 APPLICATION_ID = "urvel"
 VIEWER_ROOT = "tf#/"  # the viewer's root frame; the URDF's root link is attached to it
 ELLIPSOID_SCALE_M = 0.15  # ellipsoid half-size per singular value of J_p [m per (m/s)/(rad/s)]
+SEND_STEPS = 5000  # samples per send_columns batch (see RerunRecorder.write)
 ELLIPSOID_PERIOD_S = 0.02  # the ellipsoid is drawn at 50 Hz of sim time (its eigh costs ~2 µs a sample)
 
 _TARGET_RGB = (0, 170, 90)
@@ -68,6 +69,35 @@ def series_names(joint_names: list[str]) -> dict[str, list[str]]:
         "kappa": ["κ"],
         "lambda": ["λ"],
         "flags": ["saturated", "reset", "pinv fallback"],
+    }
+
+
+# matplotlib's tab10, so that a joint has one colour in every plot and neighbours are easy to tell apart.
+_TAB10 = [
+    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+    (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+]  # fmt: skip
+_NORM_XYZ_RGB = [(40, 40, 40), (214, 39, 40), (44, 160, 44), (31, 119, 180)]  # ‖e‖ dark, x y z as the axes
+
+
+def series_colors(joint_names: list[str]) -> dict[str, list[tuple[int, int, int]]]:
+    """One colour per line of ``series_names``; lines that share a plot get distinct ones."""
+    joints = [_TAB10[i % len(_TAB10)] for i in range(len(joint_names))]
+    blue, orange, green, red, purple, brown, _, grey = _TAB10[:8]
+    return {
+        "q": joints,
+        "qd": joints,
+        "u": joints,
+        "error/position_m": _NORM_XYZ_RGB,
+        "error/orientation_rad": _NORM_XYZ_RGB,
+        "manipulability/position": [blue],
+        "manipulability/orientation": [purple],
+        "manipulability/full": [orange],
+        "sigma_min": [green],
+        "sigma": _TAB10[:6],
+        "kappa": [brown],
+        "lambda": [grey],
+        "flags": [red, blue, orange],
     }
 
 
@@ -114,12 +144,15 @@ class RerunRecorder:
         self.joint_names = list(plan.robot.joint_names)
         self.ellipsoid_every = max(1, round(ELLIPSOID_PERIOD_S / plan.dt_s))
         self._frame_columns: dict[tuple[str, int], pa.Array] = {}
+        self._pending: list[Chunk] = []  # chunks not yet sent (see write)
+        self._pending_steps = 0
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(plan))
         self.rec.save(self.tmp, default_blueprint=blueprint(plan, self.tree))
         self.rec.send_recording_name(plan.scenario.name)
         self._log_scene()
+        colors = series_colors(self.joint_names)
         for path, names in series_names(self.joint_names).items():
-            self.rec.log(path, rr.SeriesLines(names=names), static=True)
+            self.rec.log(path, rr.SeriesLines(names=names, colors=colors[path]), static=True)
         self._log_events()
 
     # --- static content -------------------------------------------------------------------------------
@@ -235,6 +268,20 @@ class RerunRecorder:
     # --- per chunk ------------------------------------------------------------------------------------
 
     def write(self, c: Chunk) -> None:
+        """Buffer chunks up to SEND_STEPS samples, then send them: each send_columns call costs about
+        0.3 ms whatever its length, and a write sends some 20 of them (5 µs a step at 1000-step chunks,
+        under 1 µs at 5000, measured)."""
+        self._pending.append(c)
+        self._pending_steps += len(c)
+        if self._pending_steps >= SEND_STEPS:
+            self._send_pending()
+
+    def _send_pending(self) -> None:
+        if self._pending:
+            self._send(self._pending[0] if len(self._pending) == 1 else concat(self._pending))
+        self._pending, self._pending_steps = [], 0
+
+    def _send(self, c: Chunk) -> None:
         send, frames, n = self.rec.send_columns, self._frame_column, len(c)
         idx = time_columns(c.step, c.t_ns)
 
@@ -280,6 +327,7 @@ class RerunRecorder:
 
     def close(self, final: Final | None) -> None:
         """Flush, close the file and move it to its final name (an interrupted run's file is valid too)."""
+        self._send_pending()
         self.rec.flush()
         self.rec.disconnect()
         commit(self.tmp, self.path)
