@@ -216,30 +216,38 @@ def _row_volume(J, r0, out_basis) -> float:
 
 
 @njit(cache=True)
-def _singular_values(J, U, sigma):
+def _singular_values(J, Q, U, sigma):
     """The singular values of J (6, nv), descending, into sigma (min(6, nv),), by one-sided Jacobi.
 
-    Rotations of pairs of rows make all six rows orthogonal; their norms are then the singular values.
-    One-sided Jacobi keeps high relative accuracy in the small ones, the ones that matter near a
-    singularity.
+    Rotations of pairs of rows of U = Q·J make them orthogonal; their norms are then the singular values.
+    Q (6, 6), orthogonal, comes in as the rotation that orthogonalized the previous step's J and goes out
+    as this step's: J moves little in a step, so Q·J starts nearly orthogonal and one or two sweeps
+    finish it, instead of about six from J itself.
     """
     m, nv = J.shape
     for i in range(m):
         for k in range(nv):
-            U[i, k] = J[i, k]
+            s = 0.0
+            for j in range(m):
+                s += Q[i, j] * J[j, k]
+            U[i, k] = s
+    d = np.empty(m)  # squared row norms, kept up to date through the rotations
     for _ in range(60):
+        for i in range(m):  # recomputed each sweep, so that rounding in the updates cannot accumulate
+            s = 0.0
+            for k in range(nv):
+                s += U[i, k] * U[i, k]
+            d[i] = s
         rotated = False
         for p in range(m - 1):
             for q in range(p + 1, m):
-                alpha, beta, gamma = 0.0, 0.0, 0.0
+                gamma = 0.0
                 for k in range(nv):
-                    alpha += U[p, k] * U[p, k]
-                    beta += U[q, k] * U[q, k]
                     gamma += U[p, k] * U[q, k]
-                if gamma == 0.0 or abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
+                if gamma == 0.0 or abs(gamma) <= 1e-15 * math.sqrt(d[p] * d[q]):
                     continue
                 rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
+                zeta = (d[q] - d[p]) / (2.0 * gamma)
                 t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
                 c = 1.0 / math.sqrt(1.0 + t * t)
                 s = c * t
@@ -247,6 +255,12 @@ def _singular_values(J, U, sigma):
                     up, uq = U[p, k], U[q, k]
                     U[p, k] = c * up - s * uq
                     U[q, k] = s * up + c * uq
+                for k in range(m):
+                    up, uq = Q[p, k], Q[q, k]
+                    Q[p, k] = c * up - s * uq
+                    Q[q, k] = s * up + c * uq
+                d[p] -= t * gamma
+                d[q] += t * gamma
         if not rotated:
             break
     norms = np.empty(m)
@@ -261,19 +275,23 @@ def _singular_values(J, U, sigma):
 
 
 @njit(cache=True, nogil=True)
-def monitor(J, sigma, w, w_position, w_orientation, kappa):
-    """SPEC §1's monitoring quantities for every J (M, 6, nv): σ (M, min(6, nv)) descending, w = Πσ,
-    the row-block volumes √det(J_p J_pᵀ) and √det(J_o J_oᵀ), and κ = σ_max/σ_min (inf where σ_min = 0)."""
-    M, m, nv = J.shape
+def monitor(J, Q, sigma, w, w_position, w_orientation, kappa):
+    """SPEC §1's monitoring quantities for J (B, n, 6, nv), n steps of B runs: σ (B, n, min(6, nv))
+    descending, w = Πσ, the row-block volumes √det(J_p J_pᵀ) and √det(J_o J_oᵀ), and κ = σ_max/σ_min
+    (inf where σ_min = 0). Q (B, 6, 6) carries each run's rotation from step to step (_singular_values):
+    start it at the identity and pass it on from chunk to chunk."""
+    B, n, m, nv = J.shape
     U = np.empty((m, nv))
     basis = np.empty((3, nv))
-    for i in range(M):
-        _singular_values(J[i], U, sigma[i])
-        prod = 1.0
-        for k in range(sigma.shape[1]):
-            prod *= sigma[i, k]
-        w[i] = prod
-        w_position[i] = _row_volume(J[i], 0, basis)
-        w_orientation[i] = _row_volume(J[i], 3, basis)
-        last = sigma[i, sigma.shape[1] - 1]
-        kappa[i] = sigma[i, 0] / last if last > 0.0 else np.inf
+    for b in range(B):
+        for i in range(n):
+            Jbi, sig = J[b, i], sigma[b, i]
+            _singular_values(Jbi, Q[b], U, sig)
+            prod = 1.0
+            for k in range(sig.shape[0]):
+                prod *= sig[k]
+            w[b, i] = prod
+            w_position[b, i] = _row_volume(Jbi, 0, basis)
+            w_orientation[b, i] = _row_volume(Jbi, 3, basis)
+            last = sig[sig.shape[0] - 1]
+            kappa[b, i] = sig[0] / last if last > 0.0 else np.inf

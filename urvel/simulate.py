@@ -84,12 +84,13 @@ class Simulation:
         # the two never wait for each other's GIL; the chunks come out in order, with the same bits.
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-monitor") as pool:
             pending: tuple[_Raw, int, Future] | None = None
+            rotations = np.tile(np.eye(6), (len(plans), 1, 1))  # see kernel.monitor
             for k0 in range(0, N, self.chunk_steps):
                 n = min(self.chunk_steps, N - k0)
                 raw = stepper.run(k0, n)
                 if pending is not None:
                     yield self._deliver(*pending)
-                pending = raw, k0, pool.submit(_monitor, raw.J)
+                pending = raw, k0, pool.submit(_monitor, raw.J, rotations)
             if pending is not None:
                 yield self._deliver(*pending)
         self.final = [
@@ -110,16 +111,16 @@ class Simulation:
         return Final(plan.n_steps, q.copy(), X, e_pos, e_ori, goal)
 
 
-def _monitor(J: np.ndarray) -> control.Manipulability:
-    """σ, w, w_position, w_orientation and κ of every J (B, n, 6, nv) of a chunk (kernel.monitor)."""
-    shape, flat = J.shape[:2], J.reshape(-1, *J.shape[2:])
-    M = flat.shape[0]
-    sigma = np.empty((M, min(J.shape[2:])))
-    w, w_position, w_orientation, kappa = (np.empty(M) for _ in range(4))
-    kernel.monitor(flat, sigma, w, w_position, w_orientation, kappa)
-    return control.Manipulability(
-        *(a.reshape(shape + a.shape[1:]) for a in (w, w_position, w_orientation, sigma, kappa))
-    )
+def _monitor(J: np.ndarray, Q: np.ndarray) -> control.Manipulability:
+    """σ, w, w_position, w_orientation and κ of every J (B, n, 6, nv) of a chunk (kernel.monitor).
+
+    Q (B, 6, 6) is each run's Jacobi rotation, carried from chunk to chunk (updated in place).
+    """
+    B, n = J.shape[:2]
+    sigma = np.empty((B, n, min(J.shape[2:])))
+    w, w_position, w_orientation, kappa = (np.empty((B, n)) for _ in range(4))
+    kernel.monitor(J, Q, sigma, w, w_position, w_orientation, kappa)
+    return control.Manipulability(w, w_position, w_orientation, sigma, kappa)
 
 
 def _finish(plans: list[Plan], r: _Raw, k0: int, m: control.Manipulability) -> list[Chunk]:
