@@ -178,7 +178,7 @@ def main() -> None:
     from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = Console(width=max(110, Console().width))
     plan = exercise_plan()
     (chunk,), _ = run_arrays([plan])
     floor = Floor(plan, chunk.q)
