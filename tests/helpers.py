@@ -22,3 +22,17 @@ def urvel(*args: str, cwd: Path, **kwargs) -> subprocess.Popen:
     return subprocess.Popen(
         [str(exe), *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs
     )
+
+
+def invoke(*args: str, cwd: Path):
+    """Run the urvel CLI in this process (typer's CliRunner) with ``cwd`` as the working folder."""
+    from typer.testing import CliRunner
+
+    from urvel.cli import app
+
+    old = Path.cwd()
+    os.chdir(cwd)
+    try:
+        return CliRunner().invoke(app, list(args))
+    finally:
+        os.chdir(old)

@@ -1,15 +1,14 @@
 """The command line: runs write their folder; bad input gets one line, exit 2, and writes nothing."""
 
 import json
-import os
 import textwrap
 from pathlib import Path
 
 import pytest
 import yaml
-from typer.testing import CliRunner
+from helpers import invoke
 
-from urvel.cli import app, default_scenario
+from urvel.cli import default_scenario
 from urvel.scenario import load
 
 GOOD = """
@@ -22,15 +21,6 @@ singular:
 schedule:
   - {at: 0.0, target: t1}
 """
-
-
-def invoke(*args, cwd: Path):
-    old = Path.cwd()
-    os.chdir(cwd)
-    try:
-        return CliRunner().invoke(app, list(args))
-    finally:
-        os.chdir(old)
 
 
 def write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:

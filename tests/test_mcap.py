@@ -6,9 +6,6 @@ bytes are compared with mcap_ros2's serializer fed the Humble message definition
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from collections import defaultdict
 from pathlib import Path
 
@@ -16,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
+from helpers import rerun_cli
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import serialize_dynamic
 from rosbags.highlevel import AnyReader
@@ -336,17 +334,9 @@ def test_tf_moving_frames_are_the_urdf_links(rec):
     assert static["base"][0] == "base_link" and static["tool0"][0] == "wrist_3_link"
 
 
-def _rerun(*args: str, home: Path) -> subprocess.CompletedProcess:
-    exe = Path(sys.executable).with_name("rerun")
-    assert exe.exists(), f"the rerun CLI ships with rerun-sdk; not found at {exe}"
-    env = dict(os.environ, XDG_CONFIG_HOME=str(home / "config"), XDG_DATA_HOME=str(home / "data"))
-    return subprocess.run([str(exe), *args], env=env, capture_output=True, text=True, timeout=120)
-
-
 def test_rerun_mcap_check_passes(rec, tmp_path):
     """`rerun mcap check --full` (Rerun's own MCAP reader and ROS 2 decoder) finds no issue and exits 0."""
-    _rerun("analytics", "disable", home=tmp_path)
-    result = _rerun("mcap", "check", "--full", str(rec.path), home=tmp_path)
+    result = rerun_cli("mcap", "check", "--full", str(rec.path), home=tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
     for topic in EXPECTED_TOPICS:
         assert topic in result.stdout

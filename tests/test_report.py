@@ -1,7 +1,6 @@
 """Reports: rebuilt from the folders alone, byte for byte; figures are real PNGs; series keep extremes."""
 
 import json
-import os
 import shutil
 import struct
 import textwrap
@@ -10,9 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from typer.testing import CliRunner
+from helpers import invoke
 
-from urvel.cli import app
 from urvel.figures import SIZES
 from urvel.plan import build_plan
 from urvel.recorders.series import MAX_POINTS, SeriesRecorder, bucket_steps_for, load_series
@@ -32,15 +30,6 @@ schedule:
   - {at: 0.7, target: s2}
   - {at: 1.1, reset: true}
 """
-
-
-def invoke(*args, cwd: Path):
-    old = Path.cwd()
-    os.chdir(cwd)
-    try:
-        return CliRunner().invoke(app, list(args))
-    finally:
-        os.chdir(old)
 
 
 def png_size(path: Path) -> tuple[int, int]:

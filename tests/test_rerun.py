@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import numpy as np
 import pyarrow as pa
 import pytest
 import rerun as rr
+from helpers import rerun_cli
 
 from urvel.plan import Plan, build_plan
 from urvel.recorders.base import temp_path
@@ -117,14 +117,6 @@ def static_value(path: Path, entity: str, component: str):
 
 def entities(path: Path) -> set[str]:
     return {c.entity_path for c in rr.chunk.RrdReader(path).stream()}
-
-
-def rerun_cli(*args: str, home: Path) -> subprocess.CompletedProcess:
-    """The rerun executable of this environment, with its config and analytics in a temp folder."""
-    env = {**os.environ, "XDG_CONFIG_HOME": str(home / "config"), "XDG_DATA_HOME": str(home / "data")}
-    run = [sys.executable, "-m", "rerun_cli"]
-    subprocess.run([*run, "analytics", "disable"], env=env, capture_output=True, timeout=60)
-    return subprocess.run([*run, *args], env=env, capture_output=True, text=True, timeout=120)
 
 
 # --- the tests -------------------------------------------------------------------------------------------

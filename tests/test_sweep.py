@@ -2,15 +2,13 @@
 
 import csv
 import json
-import os
 import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from helpers import invoke
 
-from urvel.cli import app
 from urvel.recorders.series import load_series
 from urvel.runner import Outputs, run_plans
 from urvel.sweep import plan_sweep, run_sweep, shares
@@ -34,15 +32,6 @@ sweep:
   controller.velocity_limit: [clip, scale]
 """
 VOLATILE = {"wall_time_s"}  # the only field that may differ between identical runs
-
-
-def invoke(*args, cwd: Path):
-    old = Path.cwd()
-    os.chdir(cwd)
-    try:
-        return CliRunner().invoke(app, list(args))
-    finally:
-        os.chdir(old)
 
 
 @pytest.fixture
