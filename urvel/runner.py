@@ -8,8 +8,10 @@ and summary.json says ``"complete": false`` with the steps recorded.
 from __future__ import annotations
 
 import signal
+import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +21,9 @@ from urvel.recorders.base import commit, temp_path
 from urvel.recorders.summary import SummaryRecorder
 from urvel.scenario import dump
 from urvel.simulate import Simulation, group
+from urvel.streams import Chunk
+
+SWITCH_INTERVAL_S = 0.001  # see _switch_interval
 
 
 class RunError(RuntimeError):
@@ -74,6 +79,22 @@ def _recorders(plan: Plan, out_dir: Path, outputs: Outputs) -> list:
 
 
 @contextmanager
+def _switch_interval(seconds: float):
+    """Python's GIL hand-over interval, for the duration of a run.
+
+    Three threads share the GIL here (stepping, monitoring, writing), and each holds it only in short
+    stretches. With the default 5 ms, a thread that wants it back can wait a whole interval while the
+    others run Python code; at 1 ms a recorded run took 15 % less time (measured, make bench).
+    """
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(seconds)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(old)
+
+
+@contextmanager
 def _interruptible():
     """Turn SIGINT into a flag that the loop reads between chunks (so files are never cut mid-write)."""
     flag = {"hit": False}
@@ -102,7 +123,7 @@ def run_plans(
     for d in out_dirs:
         prepare_dir(d)
     results: list[RunResult | None] = [None] * len(plans)
-    with _interruptible() as flag:
+    with _interruptible() as flag, _switch_interval(SWITCH_INTERVAL_S):
         for idx in group(plans):
             batch = [plans[i] for i in idx]
             for i, r in zip(
@@ -126,14 +147,20 @@ def _run_batch(plans, out_dirs, outputs, flag, on_chunk) -> list[RunResult]:
     sim = Simulation(plans)
     start = time.perf_counter()
     try:
-        for chunks in sim:
-            for run_sinks, chunk in zip(sinks, chunks, strict=True):
-                for sink in run_sinks:
-                    sink.write(chunk)
-            if on_chunk is not None:
-                on_chunk(len(chunks[0]))
-            if flag["hit"]:
-                break
+        # The writers take a chunk on a second thread while the simulation steps the next one; at most
+        # one chunk is being written at a time, so memory stays flat and errors surface a chunk later.
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write") as writer:
+            writing: Future | None = None
+            for chunks in sim:
+                if writing is not None:
+                    writing.result()
+                writing = writer.submit(_write, sinks, chunks)
+                if on_chunk is not None:
+                    on_chunk(len(chunks[0]))
+                if flag["hit"]:
+                    break
+            if writing is not None:
+                writing.result()
     except OSError as exc:
         _abort(sinks)
         raise RunError(f"{out_dirs[0]}: write failed: {exc.strerror or exc}") from None
@@ -151,6 +178,12 @@ def _run_batch(plans, out_dirs, outputs, flag, on_chunk) -> list[RunResult]:
         s.close(final)
         results.append(RunResult(p, d, s.result(final), final is None))
     return results
+
+
+def _write(sinks: list[list], chunks: list[Chunk]) -> None:
+    for run_sinks, chunk in zip(sinks, chunks, strict=True):
+        for sink in run_sinks:
+            sink.write(chunk)
 
 
 def _abort(sinks: list[list]) -> None:
