@@ -241,7 +241,7 @@ class _Stepper:
         updates, events, step = self.updates, self.events, kernel.step
         q, goal_pose, K, par = self.q, self.goal_pose, self.K, self.par
         adaptive = self.adaptive if self.adaptive.any() else None
-        runs = list(enumerate(updates))
+        runs = [(i, update, q[i]) for i, update in enumerate(updates)]  # q[i]: a view, updated in place
 
         for j in range(n):
             if k0 + j in events:
@@ -250,8 +250,8 @@ class _Stepper:
                 self._derive(self.lam)
                 goal_buf[j:], lam_buf[j:], reset_buf[j:] = self.goal, self.lam, self.reset
             Jv, Xv = J_all[j], X_all[j]
-            for i, update in runs:
-                Jv[i], Xv[i] = update(q[i])
+            for i, update, q_i in runs:
+                Jv[i], Xv[i] = update(q_i)
             if adaptive is not None:  # λ_k from σ_min(J_k) (SPEC §1, adaptive damping)
                 sigma_min = np.linalg.svd(Jv[adaptive], compute_uv=False)[:, -1]
                 lam_k = self.lam.copy()
