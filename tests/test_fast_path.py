@@ -116,3 +116,24 @@ def test_fallback_steps_take_the_svd_pseudoinverse():
             assert np.abs(c.u[k] - expected).max() <= 1e-9 * max(1.0, np.abs(expected).max())
         else:
             assert np.abs(c.J[k] @ c.u[k] - e).max() <= 1e-6 * max(1.0, np.abs(e).max())
+
+
+@pytest.mark.parametrize("model", ["ur3e", "ur5", "ur10e", "ur30"])
+def test_monitoring_matches_numpy_at_singular_and_random_configurations(model):
+    """kernel.monitor (through a run) against control.manipulability (LAPACK): σ to 1e-12·σ_max at the
+    exercise's two singular configurations and at random ones, the zero σ of a singularity below
+    1e-12, and w_orientation within its bound (nv/3)^(3/2), the top of the viewer's fixed axis."""
+    from urvel import control
+
+    rng = np.random.default_rng(3)
+    configurations = [[0, -np.pi / 2, 0, -np.pi / 2, 0, 0], [np.pi / 3, 0, 0, -np.pi / 2, 0, 0]]
+    configurations += rng.uniform(-np.pi, np.pi, (30, 6)).tolist()
+    for q0 in configurations:
+        data = random_scenario(rng, model)
+        data["simulation"].update(initial=q0, duration=DT_S)
+        plan = build_plan(validate(data, "monitor.yaml"))
+        (c,), _ = run_arrays([plan])
+        ref = control.manipulability(c.J[0])
+        assert np.abs(c.sigma[0] - ref.sigma).max() <= 1e-12 * ref.sigma[0]
+        assert np.all(c.sigma[0][ref.sigma < 1e-12 * ref.sigma[0]] < 1e-12)
+        assert c.w_orientation[0] <= (plan.nv / 3) ** 1.5

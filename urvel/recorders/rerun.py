@@ -422,7 +422,13 @@ def blueprint(plan: Plan, tree: LinkTree) -> rrb.Blueprint:
             name="w_position, w, σ_min",
             contents=["/manipulability/position", "/manipulability/full", "/sigma_min"],
         ),
-        plot(name="w_orientation", origin="/manipulability/orientation"),
+        # J_o's columns are unit axes (or zero), so tr(J_o J_oᵀ) ≤ nv and √det ≤ (nv/3)^(3/2): a fixed
+        # axis from 0 to that bound, so that a nearly constant w_orientation does not autoscale into dips.
+        plot(
+            name="w_orientation",
+            origin="/manipulability/orientation",
+            axis_y=rrb.ScalarAxis(range=(0.0, 1.05 * (plan.nv / 3.0) ** 1.5)),
+        ),
         grid_columns=2,
     )
     details = rrb.Tabs(
