@@ -77,7 +77,8 @@ _TAB10 = [
     (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
     (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
 ]  # fmt: skip
-_NORM_XYZ_RGB = [(40, 40, 40), (214, 39, 40), (44, 160, 44), (31, 119, 180)]  # ‖e‖ dark, x y z as the axes
+# ‖e‖ light, as the viewer is dark; x, y, z red, green, blue, as the axes are drawn.
+_NORM_XYZ_RGB = [(235, 235, 235), (214, 39, 40), (44, 160, 44), (31, 119, 180)]
 
 
 def series_colors(joint_names: list[str]) -> dict[str, list[tuple[int, int, int]]]:
