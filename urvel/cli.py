@@ -143,7 +143,7 @@ def sweep(
     ] = None,
     jobs: Annotated[
         int | None,
-        typer.Option(min=1, help="Worker processes; default: half the cores (each keeps two busy)."),
+        typer.Option(min=1, help="Worker processes; default: the cores."),
     ] = None,
     record: Annotated[
         bool, typer.Option("--record/--no-record", help="Write each variant's MCAP and .rrd.")

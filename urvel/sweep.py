@@ -309,12 +309,6 @@ def _worker(file: str, base_dir: Path, items: list[tuple[dict, Path]], outputs: 
         q.put(("error", f"{type(exc).__name__}: {exc}"))
 
 
-def default_jobs() -> int:
-    """Half the cores: each worker keeps two busy, one stepping and one computing the monitoring
-    quantities (simulate.py). On 2 cores, 2 workers were slower than 1 (measured: make bench)."""
-    return max(1, (os.cpu_count() or 1) // 2)
-
-
 def run_sweep(
     sweep: Sweep,
     out_dir: Path,
@@ -332,7 +326,7 @@ def run_sweep(
     console = Console(stderr=True)
     if removed and progress:
         console.print(f"removed {len(removed)} variant folder(s) of an earlier sweep: {', '.join(removed)}")
-    jobs = max(1, min(jobs or default_jobs(), len(variants)))
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(variants)))
     plans = [v.plan for v in variants]
     parts = shares(plans, jobs)
     bar = Progress(
