@@ -9,7 +9,7 @@ gives the same bits as inside any batch.
 The arithmetic is SPEC §1 written out; control.py holds the same law as numpy functions, the reference
 the tests compare against. The 6×6 system (J Jᵀ + 2λ²I) y = e is solved by Cholesky: the matrix is
 symmetric positive definite wherever the fallback cannot be needed. Where it might be (λ so small that
-2λ² does not bound the eigenvalue ratio, and the determinant does not either), the run is left
+2λ² does not bound the eigenvalue ratio, and the Cholesky factor does not either), the run is left
 *pending*: simulate.py decides with control.dls (the exact eigenvalue test, and the SVD pseudoinverse
 when it triggers), then ``apply_command`` limits and integrates that command.
 
@@ -37,7 +37,7 @@ PAR_GAIN = 5  # reset gain [1/s]
 PAR_BLOCKS = 6  # then v_max, q_lower, q_upper, q_reset: nv columns each
 
 # Columns of a record row ``rec[b]``: q_k, qd_k, u_k (nv each), then e_pos, e_ori (3 each).
-_DET_BOUND = SAFE_MARGIN * FALLBACK_RATIO  # det A ≥ this·(tr A)ⁿ proves λ_min/λ_max ≥ FALLBACK_RATIO
+_RATIO_BOUND = SAFE_MARGIN * FALLBACK_RATIO  # see _inverse_frobenius2
 
 
 def par_width(nv: int) -> int:
@@ -94,6 +94,30 @@ def _cholesky_solve(A, e, y) -> bool:
 
 
 @njit(cache=True)
+def _inverse_frobenius2(L, z) -> float:
+    """‖L⁻¹‖²_F for the Cholesky factor L (lower triangle of ``L``) of A = L Lᵀ.
+
+    It bounds ‖A⁻¹‖₂ = 1/λ_min from above, and tr A bounds λ_max, so λ_min/λ_max ≥ 1/(‖L⁻¹‖²_F·tr A),
+    within a factor n² of the truth: where that clears FALLBACK_RATIO (with SAFE_MARGIN to spare for
+    rounding), the fallback cannot be needed and the Cholesky solution stands.
+    """
+    n = L.shape[0]
+    total = 0.0
+    for j in range(n):  # column j of L⁻¹: solve L z = e_j
+        for i in range(j):
+            z[i] = 0.0
+        z[j] = 1.0 / L[j, j]
+        total += z[j] * z[j]
+        for i in range(j + 1, n):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * z[k]
+            z[i] = s / L[i, i]
+            total += z[i] * z[i]
+    return total
+
+
+@njit(cache=True)
 def _limit_and_integrate(q, par, rec, nv):
     """qd = limit(u) (SPEC §1.6) into rec; then q ← clamp(q + dt·qd) (§1.7). rec holds u already."""
     u0, qd0 = 2 * nv, nv
@@ -125,8 +149,7 @@ def step(J, X, q, goal, K, par, rec, e_weighted, pending) -> int:
     """
     B, nv = q.shape
     A = np.empty((6, 6))
-    y = np.empty(6)
-    e = np.empty(6)
+    y, z, e = np.empty(6), np.empty(6), np.empty(6)
     n_pending = 0
     for b in range(B):
         Jb, r, p = J[b], rec[b], par[b]
@@ -162,10 +185,7 @@ def step(J, X, q, goal, K, par, rec, e_weighted, pending) -> int:
             trace += A[i, i]
         solved = _cholesky_solve(A, e, y)
         if solved and p[PAR_CHECK] != 0.0:
-            det = 1.0  # det A = Π L_ii²
-            for i in range(6):
-                det *= A[i, i] * A[i, i]
-            solved = det >= _DET_BOUND * trace**6
+            solved = _inverse_frobenius2(A, z) * trace * _RATIO_BOUND <= 1.0
         if not solved:  # the fallback may be needed: simulate.py decides
             pending[b] = True
             n_pending += 1
