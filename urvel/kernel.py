@@ -315,3 +315,20 @@ def monitor(J, Q, sigma, w, w_position, w_orientation, kappa):
             w_orientation[b, i] = _row_volume(Jbi, 3, basis)
             last = sig[sig.shape[0] - 1]
             kappa[b, i] = sig[0] / last if last > 0.0 else np.inf
+
+
+def warm_up(nv: int) -> None:
+    """Call each compiled function once on dummy data: loading them from numba's cache (about 0.4 s in
+    a new process, 5 s to compile after an install) then happens here, not in the first step."""
+    B = 1
+    q, par, rec = np.zeros((B, nv)), np.zeros((B, par_width(nv))), np.zeros((B, rec_width(nv)))
+    J, X, goal = np.zeros((B, 6, nv)), np.zeros((B, 7)), np.zeros((B, 7))
+    for i in range(min(6, nv)):  # a regular J, so that no step is left pending
+        J[0, i, i] = 1.0
+    X[0, 6] = goal[0, 3] = 1.0
+    step(J, X, q, goal, np.zeros((B, 2, 3, 3)), par, rec[0:1], np.zeros((B, 6)), np.zeros(B, dtype=np.bool_))
+    apply_command(q[0], par[0], rec[0], np.zeros(nv))
+    k = min(6, nv)
+    monitor(
+        J[None], np.tile(np.eye(6), (B, 1, 1)), np.zeros((B, 1, k)), *(np.zeros((B, 1)) for _ in range(4))
+    )

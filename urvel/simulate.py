@@ -72,6 +72,7 @@ class Simulation:
                 raise ValueError("runs stepped together must share the robot model and the step count")
         self.plans = plans
         self.chunk_steps = chunk_steps
+        kernel.warm_up(first.nv)
         self.final: list[Final] = []
         self.steps_done = 0
 
