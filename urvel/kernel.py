@@ -329,6 +329,9 @@ def warm_up(nv: int) -> None:
     step(J, X, q, goal, np.zeros((B, 2, 3, 3)), par, rec[0:1], np.zeros((B, 6)), np.zeros(B, dtype=np.bool_))
     apply_command(q[0], par[0], rec[0], np.zeros(nv))
     k = min(6, nv)
-    monitor(
-        J[None], np.tile(np.eye(6), (B, 1, 1)), np.zeros((B, 1, k)), *(np.zeros((B, 1)) for _ in range(4))
-    )
+    # A run alone hands monitor a contiguous J; a batch, a strided view of its step-major buffer.
+    step_major = np.broadcast_to(J, (2, 2, 6, nv)).copy()  # (steps, runs, 6, nv)
+    for J_runs in (J[None], np.swapaxes(step_major, 0, 1)):
+        B_runs, n = J_runs.shape[:2]
+        out = [np.zeros((B_runs, n, k))] + [np.zeros((B_runs, n)) for _ in range(4)]
+        monitor(J_runs, np.tile(np.eye(6), (B_runs, 1, 1)), *out)

@@ -26,6 +26,9 @@ from urvel.plan import Event, Plan
 from urvel.streams import Chunk, Final
 
 CHUNK_STEPS = 1000
+# The share of a batch's runs whose monitoring runs on the second thread: stepping costs about 1.6 µs
+# per run-step and the monitoring 2.2, so this share balances the two threads (measured, make bench).
+MONITOR_THREAD_SHARE = 0.85
 _WXYZ = [6, 3, 4, 5]  # Pinocchio's XYZQUAT is x y z qx qy qz qw
 
 
@@ -80,9 +83,11 @@ class Simulation:
         plans = self.plans
         N = plans[0].n_steps
         stepper = _Stepper(plans)
-        # The monitoring quantities of a chunk (kernel.monitor, which runs without the GIL) are computed on
-        # a second thread while this one steps the next chunk. Everything else stays on this thread, so
-        # the two never wait for each other's GIL; the chunks come out in order, with the same bits.
+        # The monitoring quantities of a chunk (kernel.monitor, which runs without the GIL) are computed
+        # while the next chunk steps: those of the first `share` runs on a second thread, those of the
+        # rest on this one once it has stepped. Each run's quantities come from one thread, in step
+        # order, so the split changes no bit; everything else stays on this thread.
+        share = min(len(plans), max(1, round(MONITOR_THREAD_SHARE * len(plans))))
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-monitor") as pool:
             pending: tuple[_Raw, int, Future] | None = None
             rotations = np.tile(np.eye(6), (len(plans), 1, 1))  # see kernel.monitor
@@ -90,16 +95,21 @@ class Simulation:
                 n = min(self.chunk_steps, N - k0)
                 raw = stepper.run(k0, n)
                 if pending is not None:
-                    yield self._deliver(*pending)
-                pending = raw, k0, pool.submit(_monitor, raw.J, rotations)
+                    yield self._deliver(*pending, rotations[share:])
+                pending = raw, k0, pool.submit(_monitor, raw.J[:share], rotations[:share])
             if pending is not None:
-                yield self._deliver(*pending)
+                yield self._deliver(*pending, rotations[share:])
         self.final = [
             self._final(p, q, g) for p, q, g in zip(plans, stepper.q_now(), stepper.goal_now(), strict=True)
         ]
 
-    def _deliver(self, raw: _Raw, k0: int, monitoring: Future) -> list[Chunk]:
-        chunks = _finish(self.plans, raw, k0, monitoring.result())
+    def _deliver(self, raw: _Raw, k0: int, monitoring: Future, rotations_here: np.ndarray) -> list[Chunk]:
+        share = raw.J.shape[0] - rotations_here.shape[0]
+        parts = [_monitor(raw.J[share:], rotations_here)] if share < raw.J.shape[0] else []
+        m = monitoring.result()
+        if parts:
+            m = control.Manipulability(*(np.concatenate([a, b]) for a, b in zip(m, parts[0], strict=True)))
+        chunks = _finish(self.plans, raw, k0, m)
         self.steps_done = k0 + raw.q.shape[1]
         return chunks
 
@@ -271,7 +281,7 @@ class _Stepper:
         return _Raw(
             *cols,
             X=_run_major(X_all),
-            J=_run_major(J_all),
+            J=np.swapaxes(J_all, 0, 1),  # a view: the largest array, and only read (monitor, ellipsoid)
             goal=_run_major(goal_buf),
             lam=_run_major(lam_buf),
             reset=_run_major(reset_buf),
