@@ -151,3 +151,31 @@ def test_chunking_does_not_change_results(chunk):
     (b,), _ = run_arrays([plan], chunk_steps=10_000)
     for field in a.__dataclass_fields__:
         assert np.array_equal(getattr(a, field), getattr(b, field)), field
+
+
+def test_each_run_of_a_batch_equals_the_run_alone():
+    """Seven runs stepped together (their monitoring split between two threads) give, run by run, the
+    bits of each run stepped alone; finals included."""
+    plans = [
+        plan_of(
+            controller={"lambda": lam, "velocity_limit": limit},
+            simulation={"initial": START if i % 2 else [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]},
+        )
+        for i, (lam, limit) in enumerate(
+            [
+                (0.0, "clip"),
+                (0.01, "scale"),
+                (0.05, "clip"),
+                (0.1, "scale"),
+                (0.2, "clip"),
+                (0.0, "scale"),
+                (0.3, "clip"),
+            ]
+        )
+    ]
+    together, finals = run_arrays(plans, chunk_steps=64)
+    for plan, a, final in zip(plans, together, finals, strict=True):
+        (b,), (final_alone,) = run_arrays([plan], chunk_steps=64)
+        for field in a.__dataclass_fields__:
+            assert np.array_equal(getattr(a, field), getattr(b, field)), field
+        assert np.array_equal(final.q, final_alone.q)

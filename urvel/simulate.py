@@ -103,12 +103,17 @@ class Simulation:
             self._final(p, q, g) for p, q, g in zip(plans, stepper.q_now(), stepper.goal_now(), strict=True)
         ]
 
-    def _deliver(self, raw: _Raw, k0: int, monitoring: Future, rotations_here: np.ndarray) -> list[Chunk]:
-        share = raw.J.shape[0] - rotations_here.shape[0]
-        parts = [_monitor(raw.J[share:], rotations_here)] if share < raw.J.shape[0] else []
-        m = monitoring.result()
-        if parts:
-            m = control.Manipulability(*(np.concatenate([a, b]) for a, b in zip(m, parts[0], strict=True)))
+    def _deliver(self, raw: _Raw, k0: int, first_runs: Future, rotations_rest: np.ndarray) -> list[Chunk]:
+        """The chunk's Chunks: the monitoring of the runs after the thread's share is computed here, then
+        joined to the thread's (``first_runs``)."""
+        n_here = len(rotations_rest)
+        if n_here == 0:
+            m = first_runs.result()
+        else:  # this thread's part first, while the other one finishes its own
+            rest = _monitor(raw.J[-n_here:], rotations_rest)
+            m = control.Manipulability(
+                *(np.concatenate(ab) for ab in zip(first_runs.result(), rest, strict=True))
+            )
         chunks = _finish(self.plans, raw, k0, m)
         self.steps_done = k0 + raw.q.shape[1]
         return chunks
