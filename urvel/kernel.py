@@ -169,10 +169,10 @@ def step(J, X, q, goal, K, par, rec, e_weighted, pending) -> int:
             continue
         for blk in range(2):  # e = [K_p e_pos; K_o e_ori], row i as (K_i0 v_0 + K_i1 v_1) + K_i2 v_2
             c = e_pos0 + 3 * blk
+            v0, v1, v2 = r[c], r[c + 1], r[c + 2]
             for i in range(3):
-                e[3 * blk + i] = (K[b, blk, i, 0] * r[c] + K[b, blk, i, 1] * r[c + 1]) + K[b, blk, i, 2] * r[
-                    c + 2
-                ]
+                Ki = K[b, blk, i]
+                e[3 * blk + i] = (Ki[0] * v0 + Ki[1] * v1) + Ki[2] * v2
         for i in range(6):  # A = J Jᵀ + 2λ² I
             for j in range(i + 1):
                 s = 0.0
