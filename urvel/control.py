@@ -28,7 +28,7 @@ _atan2 = math.atan2
 
 
 def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Elementwise libm atan2 (see the module docstring: the same bits as the single-run path)."""
+    """Elementwise libm atan2, as the kernel uses (see the module docstring)."""
     y, x = np.asarray(y, dtype=float), np.asarray(x, dtype=float)
     if y.shape != x.shape:
         y, x = np.broadcast_arrays(y, x)
