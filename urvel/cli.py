@@ -141,10 +141,7 @@ def sweep(
     values: Annotated[
         str | None, typer.Option(help="Comma-separated: 0,0.01,0.05 (λ), 1:0.1,1:1 (weights), ur5,ur10 …")
     ] = None,
-    jobs: Annotated[
-        int | None,
-        typer.Option(min=1, help="Worker processes; default: the cores."),
-    ] = None,
+    jobs: Annotated[int | None, typer.Option(min=1, help="Worker processes; default: the cores.")] = None,
     record: Annotated[
         bool, typer.Option("--record/--no-record", help="Write each variant's MCAP and .rrd.")
     ] = True,
