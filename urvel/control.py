@@ -16,7 +16,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numpy.linalg import _umath_linalg
 
 THETA_EPS_RAD = 1e-10  # below this angle the orientation error is zero
 FALLBACK_RATIO = 1e-12  # eigenvalue ratio of (J Jᵀ + 2λ²I) below which DLS falls back to the SVD pinv
@@ -133,7 +132,7 @@ def fallback_mask(A: np.ndarray, frob2: np.ndarray, damping: np.ndarray) -> np.n
     n = A.shape[-1]
     with np.errstate(all="ignore"):
         tr = np.trace(sub, axis1=-2, axis2=-1)
-        det = _umath_linalg.det(sub)
+        det = np.linalg.det(sub)
         unsure = ~(det >= SAFE_MARGIN * FALLBACK_RATIO * tr**n)
     if np.any(unsure):
         eig = np.linalg.eigvalsh(sub[unsure])
@@ -141,12 +140,9 @@ def fallback_mask(A: np.ndarray, frob2: np.ndarray, damping: np.ndarray) -> np.n
     return fallback
 
 
-solve1 = _umath_linalg.solve1  # np.linalg.solve's kernel (LAPACK gesv per matrix), without its checks
-
-
 def solve_dls(J: np.ndarray, A: np.ndarray, e: np.ndarray) -> np.ndarray:
     """u = Jᵀ A⁻¹ e. J: (..., 6, nv), A: (..., 6, 6), e: (..., 6) → (..., nv)."""
-    y = solve1(A, e)
+    y = np.linalg.solve(A, e[..., None])[..., 0]  # never singular here: the fallback took those
     return (np.swapaxes(J, -1, -2) @ y[..., None])[..., 0]
 
 
