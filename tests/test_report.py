@@ -11,7 +11,7 @@ import pytest
 import yaml
 from helpers import invoke
 
-from urvel.figures import SIZES
+from urvel.analysis.figures import SIZES
 from urvel.plan import build_plan
 from urvel.recorders.series import MAX_POINTS, SeriesRecorder, bucket_steps_for, load_series
 from urvel.scenario import validate

@@ -152,7 +152,7 @@ def sweep(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table.")] = False,
 ) -> None:
     """Run every variant of a sweep, then write sweep.csv, figures/*.png and report.md."""
-    from urvel.report import build
+    from urvel.analysis.report import build
     from urvel.runner import Outputs
     from urvel.sweep import plan_sweep, run_sweep
 
@@ -171,6 +171,6 @@ def sweep(
 @guarded
 def report(folder: Annotated[Path, typer.Argument(help="A run or sweep folder.")]) -> None:
     """Rebuild the table, sweep.csv, figures and report.md of a run or sweep folder, without re-running."""
-    from urvel.report import build
+    from urvel.analysis.report import build
 
     build(folder)

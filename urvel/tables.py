@@ -22,7 +22,12 @@ def _s(value: float | None, unit: str = "s") -> str:
 
 
 def run_table(summary: dict, out_dir: Path) -> None:
-    """What a run did: each target and when it was reached, then the headline numbers."""
+    """What a run did: each target and when it was reached, then the headline numbers.
+
+    The numbers are the metrics with a ``run_label`` in ``urvel.analysis.metrics``, each with its unit.
+    """
+    from urvel.analysis.metrics import run_rows
+
     t = Table(
         title=f"{summary['name']} on {summary['robot']}: {summary['steps']} steps", title_justify="left"
     )
@@ -40,19 +45,17 @@ def run_table(summary: dict, out_dir: Path) -> None:
         )
     console.print(t)
     m = Table(show_header=False, box=None, padding=(0, 2))
-    rows = [
-        ("final position error", f"{summary['final_position_error_m']:.3e} m"),
-        ("final orientation error", f"{summary['final_orientation_error_rad']:.3e} rad"),
-        ("peak joint speed", f"{summary['max_joint_speed_rad_s']:.3f} rad/s"),
-        ("saturated fraction", f"{summary['saturated_fraction']:.1%}"),
-        ("min manipulability w", f"{summary['min_manipulability']:.3e}"),
-        ("min w_position / w_orientation", f"{summary['min_position_manipulability']:.3e} / "
-         f"{summary['min_orientation_manipulability']:.3e}"),
-        ("min σ", f"{summary['min_sigma']:.3e}"),
-        ("pinv fallbacks, joint-limit hits", f"{summary['pinv_fallbacks']}, {summary['joint_limit_hits']}"),
-        ("wall time", f"{summary['wall_time_s']:.2f} s ({summary['steps'] / max(summary['wall_time_s'], 1e-9):,.0f} steps/s)"),
-        ("written to", str(out_dir)),
-    ]  # fmt: skip
+    rows: list[list[str]] = []  # [label, value]; a metric with run_join continues the row above
+    for metric in run_rows():
+        value = format(summary[metric.key], metric.run_fmt) + (f" {metric.unit}" if metric.unit else "")
+        if metric.run_join is not None and rows:
+            rows[-1][0] += metric.run_join + metric.run_label
+            rows[-1][1] += metric.run_join + value
+        else:
+            rows.append([metric.run_label, value])
+    wall_s = summary["wall_time_s"]
+    rows.append(["wall time", f"{wall_s:.2f} s ({summary['steps'] / max(wall_s, 1e-9):,.0f} steps/s)"])
+    rows.append(["written to", str(out_dir)])
     for k, v in rows:
         m.add_row(k, v)
     console.print(m)

@@ -2,7 +2,8 @@
 
 summary.json holds a run's extrema; the sweep report also needs the curves (errors, joint speed,
 manipulability, σ_min, λ against time). This recorder keeps them at a fixed stride of ``bucket_steps``
-samples, reduced so that no spike is lost between points:
+samples, reduced so that no spike is lost between points (``COLUMNS`` names each array, its per-sample
+value and its reduction):
 
 | array | shape | per bucket of ``bucket_steps`` samples |
 |---|---|---|
@@ -25,7 +26,9 @@ temp name and renamed when complete; the same run gives the same bytes.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -35,13 +38,38 @@ from urvel.streams import Chunk, Final
 
 MAX_POINTS = 2000
 
-# Columns of the per-sample table, by how a bucket reduces them.
-_MAX = ("position_error_m", "orientation_error_rad", "max_abs_qd_rad_s", "max_abs_u_rad_s", "lam", "reset")
-_MIN = ("w", "w_position", "w_orientation", "sigma_min")
-_SUM = ("saturated_fraction",)  # a count here, divided by the bucket's length at the end
-_FIRST = ("t_ns", "goal")
-_COLUMNS = (*_MAX, *_MIN, *_SUM, *_FIRST)
-_NMAX, _NMIN = len(_MAX), len(_MIN)
+
+class Column(NamedTuple):
+    """One per-sample value, and how a bucket of samples reduces it to one point."""
+
+    name: str  # the array in series.npz
+    reduce: Literal["max", "min", "mean", "first"]
+    of: Callable[[Chunk], np.ndarray]  # [n] one value per sample (held as float64: every value is exact)
+    to_file: Callable[[np.ndarray], np.ndarray] | None = None  # the stored array, from the reduced one
+
+
+# In the file's order; the scalars and labels follow.
+COLUMNS: tuple[Column, ...] = (
+    Column("position_error_m", "max", lambda c: c.position_error_m),
+    Column("orientation_error_rad", "max", lambda c: c.orientation_error_rad),
+    Column("max_abs_qd_rad_s", "max", lambda c: _max_abs(c.qd)),
+    Column("max_abs_u_rad_s", "max", lambda c: _max_abs(c.u)),
+    Column("lam", "max", lambda c: c.lam),
+    Column("reset", "max", lambda c: c.reset, lambda v: v > 0),
+    Column("w", "min", lambda c: c.w),
+    Column("w_position", "min", lambda c: c.w_position),
+    Column("w_orientation", "min", lambda c: c.w_orientation),
+    Column("sigma_min", "min", lambda c: c.sigma[:, -1]),
+    Column("saturated_fraction", "mean", lambda c: c.saturated),
+    Column("goal", "first", lambda c: c.goal, lambda v: v.astype(np.int32)),
+    Column("t_s", "first", lambda c: c.t_ns, lambda v: v.astype(np.int64) / 1e9),  # exact in ns until the end
+)
+# reduce → (its columns, the ufunc whose reduceat folds a bucket; None: the bucket's first sample).
+# A mean is summed here and divided by the bucket's length when the file is written.
+_REDUCE = {
+    kind: ([i for i, col in enumerate(COLUMNS) if col.reduce == kind], ufunc)
+    for kind, ufunc in (("max", np.maximum), ("min", np.minimum), ("mean", np.add), ("first", None))
+}
 
 
 def bucket_steps_for(n_steps: int, max_points: int = MAX_POINTS) -> int:
@@ -55,22 +83,16 @@ class SeriesRecorder:
     def __init__(self, plan: Plan, path: Path, max_points: int = MAX_POINTS):
         self.plan, self.path = plan, path
         self.bucket = bucket_steps_for(plan.n_steps, max_points)
-        self.pending = np.empty((0, len(_COLUMNS)))  # per-sample rows of the unfinished bucket
+        self.pending = np.empty((0, len(COLUMNS)))  # per-sample rows of the unfinished bucket
         self.done: list[np.ndarray] = []  # reduced rows, one per bucket
         self.count: list[np.ndarray] = []  # samples per bucket
 
     def write(self, c: Chunk) -> None:
-        n = len(c)
-        rows = np.empty((len(self.pending) + n, len(_COLUMNS)))  # every value is exact in float64
+        rows = np.empty((len(self.pending) + len(c), len(COLUMNS)))
         rows[: len(self.pending)] = self.pending
         r = rows[len(self.pending) :]
-        r[:, 0] = c.position_error_m
-        r[:, 1] = c.orientation_error_rad
-        _max_abs(c.qd, r[:, 2])
-        _max_abs(c.u, r[:, 3])
-        r[:, 4], r[:, 5] = c.lam, c.reset
-        r[:, 6], r[:, 7], r[:, 8], r[:, 9] = c.w, c.w_position, c.w_orientation, c.sigma[:, -1]
-        r[:, 10], r[:, 11], r[:, 12] = c.saturated, c.t_ns, c.goal
+        for i, col in enumerate(COLUMNS):
+            r[:, i] = col.of(c)
         whole = len(rows) - len(rows) % self.bucket
         self._reduce(rows[:whole])
         self.pending = rows[whole:]
@@ -80,12 +102,11 @@ class SeriesRecorder:
         if n == 0:
             return
         starts = np.arange(0, n, self.bucket)
-        out = np.empty((len(starts), len(_COLUMNS)))
-        i, j, k = _NMAX, _NMAX + _NMIN, _NMAX + _NMIN + 1
-        out[:, :i] = np.maximum.reduceat(rows[:, :i], starts, axis=0)
-        out[:, i:j] = np.minimum.reduceat(rows[:, i:j], starts, axis=0)
-        out[:, j:k] = np.add.reduceat(rows[:, j:k], starts, axis=0)
-        out[:, k:] = rows[starts, k:]
+        out = np.empty((len(starts), len(COLUMNS)))
+        for idx, ufunc in _REDUCE.values():
+            out[:, idx] = (
+                rows[starts][:, idx] if ufunc is None else ufunc.reduceat(rows[:, idx], starts, axis=0)
+            )
         self.done.append(out)
         self.count.append(np.diff(np.append(starts, n)))
 
@@ -95,13 +116,14 @@ class SeriesRecorder:
             self._reduce(self.pending)
             self.pending = self.pending[:0]
         p = self.plan
-        table = np.concatenate(self.done) if self.done else np.empty((0, len(_COLUMNS)))
+        table = np.concatenate(self.done) if self.done else np.empty((0, len(COLUMNS)))
         count = np.concatenate(self.count) if self.count else np.empty(0)
-        cat = {name: table[:, i].copy() for i, name in enumerate(_COLUMNS)}
-        cat["saturated_fraction"] = cat["saturated_fraction"] / np.maximum(count, 1)
-        cat["reset"] = cat["reset"] > 0
-        cat["t_s"] = cat.pop("t_ns").astype(np.int64) / 1e9
-        cat["goal"] = cat["goal"].astype(np.int32)
+        cat = {}
+        for i, col in enumerate(COLUMNS):
+            v = table[:, i].copy()
+            if col.reduce == "mean":
+                v = v / np.maximum(count, 1)
+            cat[col.name] = v if col.to_file is None else col.to_file(v)
         cat.update(
             bucket_steps=np.int64(self.bucket),
             dt_s=np.float64(p.dt_s),
@@ -122,11 +144,12 @@ class SeriesRecorder:
         temp_path(self.path).unlink(missing_ok=True)
 
 
-def _max_abs(a: np.ndarray, out: np.ndarray) -> None:
-    """out = max_i |a[:, i]|, one column at a time (6× faster than a reduction along a short last axis)."""
-    np.abs(a[:, 0], out=out)
+def _max_abs(a: np.ndarray) -> np.ndarray:
+    """max_i |a[:, i]|, one column at a time (6× faster than a reduction along a short last axis)."""
+    out = np.abs(a[:, 0])
     for j in range(1, a.shape[1]):
         np.maximum(out, np.abs(a[:, j]), out=out)
+    return out
 
 
 def load_series(path: Path) -> dict[str, np.ndarray]:

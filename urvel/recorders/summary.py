@@ -1,4 +1,8 @@
-"""summary.json: the run's headline numbers, reduced chunk by chunk (SPEC §6)."""
+"""summary.json: the run's headline numbers, reduced chunk by chunk.
+
+The numbers and how each is computed are the table of ``urvel.analysis.metrics``; this recorder folds
+the chunks with it, splits the run into per-target segments, and writes the file.
+"""
 
 from __future__ import annotations
 
@@ -9,21 +13,20 @@ from pathlib import Path
 import numpy as np
 
 from urvel import __version__
+from urvel.analysis import metrics
 from urvel.plan import Plan
 from urvel.recorders.base import commit, temp_path
 from urvel.streams import Chunk, Final
 
 
 class SummaryRecorder:
-    """Folds chunks into extrema, counts and per-target segments; ``close`` writes summary.json."""
+    """Folds chunks into the metrics' totals and per-target segments; ``close`` writes summary.json."""
 
     def __init__(self, plan: Plan, path: Path):
         self.plan, self.path = plan, path
         self.steps = 0
-        self.max_speed = 0.0
-        self.saturated = self.limit_hits = self.fallbacks = 0
-        self.min_w = self.min_w_position = self.min_w_orientation = self.min_sigma = math.inf
-        self.max_kappa = 0.0
+        self.folds = metrics.folds()
+        self.totals = metrics.start(self.folds)
         self.segments: list[dict] = []
         self.last: Chunk | None = None
         self.wall_time_s = 0.0
@@ -31,15 +34,7 @@ class SummaryRecorder:
     def write(self, c: Chunk) -> None:
         p = self.plan
         self.steps += len(c)
-        self.max_speed = max(self.max_speed, float(np.abs(c.qd).max()))
-        self.saturated += int(c.saturated.sum())
-        self.limit_hits += int(c.limit_hits.sum())
-        self.fallbacks += int(c.fallback.sum())
-        self.min_w = min(self.min_w, float(c.w.min()))
-        self.min_w_position = min(self.min_w_position, float(c.w_position.min()))
-        self.min_w_orientation = min(self.min_w_orientation, float(c.w_orientation.min()))
-        self.min_sigma = min(self.min_sigma, float(c.sigma[:, -1].min()))
-        self.max_kappa = max(self.max_kappa, float(c.kappa.max()))
+        metrics.fold(self.totals, self.folds, c)
         within = (c.position_error_m < p.tolerance_m) & (c.orientation_error_rad < p.tolerance_rad) & ~c.reset
         # Split the chunk where the active goal changes; a goal carried over from the last chunk continues.
         starts = np.flatnonzero(
@@ -59,14 +54,18 @@ class SummaryRecorder:
                 seg["reached_s"] = c.t_ns[a + int(np.argmax(within[a:b]))] / 1e9
         self.last = c
 
+    def _end(self, final: Final | None) -> Final:
+        """The state the final errors are measured at: q_N, or the last sample of an interrupted run."""
+        if final is not None:
+            return final
+        c = self.last
+        if c is not None:
+            return Final(self.steps, c.q[-1], c.tool_xyzquat[-1], c.e_pos[-1], c.e_ori[-1], int(c.goal[-1]))
+        nan = np.full(3, np.nan)
+        return Final(0, nan, np.full(7, np.nan), nan, nan, -1)
+
     def result(self, final: Final | None) -> dict:
         p = self.plan
-        if final is not None:
-            e_pos, e_ori, q = final.e_pos, final.e_ori, final.q
-        elif self.last is not None:
-            e_pos, e_ori, q = self.last.e_pos[-1], self.last.e_ori[-1], self.last.q[-1]
-        else:
-            e_pos = e_ori = q = np.full(3, np.nan)
         segments = [
             {
                 "target": s["target"],
@@ -76,28 +75,12 @@ class SummaryRecorder:
             }
             for s in self.segments
         ]
+        run = metrics.RunState(p, self.steps, final is not None, self._end(final), self.totals, segments)
         return {
             "name": p.scenario.name,
             "robot": p.robot.name,
             "urvel_version": __version__,
-            "complete": final is not None,
-            "steps": self.steps,
-            "steps_planned": p.n_steps,
-            "dt_s": p.dt_s,
-            "duration_s": self.steps * p.dt_s,
-            "final_position_error_m": float(np.linalg.norm(e_pos)),
-            "final_orientation_error_rad": float(np.linalg.norm(e_ori)),
-            "final_q_rad": [float(v) for v in q],
-            "max_joint_speed_rad_s": self.max_speed,
-            "saturated_fraction": self.saturated / self.steps if self.steps else 0.0,
-            "min_manipulability": self.min_w,
-            "min_position_manipulability": self.min_w_position,
-            "min_orientation_manipulability": self.min_w_orientation,
-            "min_sigma": self.min_sigma,
-            "max_condition_number": self.max_kappa,
-            "joint_limit_hits": self.limit_hits,
-            "pinv_fallbacks": self.fallbacks,
-            "targets_reached": sum(s["reached_s"] is not None for s in segments),
+            **metrics.values(run),
             "segments": segments,
             "wall_time_s": self.wall_time_s,
         }

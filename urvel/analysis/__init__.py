@@ -1,0 +1,15 @@
+"""Analysis of run and sweep folders: the summary metrics, and everything built from them.
+
+| module | what |
+|---|---|
+| ``metrics`` | the table of summary metrics: key, unit, meaning, how a run computes it, how each output shows it |
+| ``study`` | a run or sweep folder read back: its runs, ordered by their swept values |
+| ``labels`` | how axes, variants and values read in tables and figures |
+| ``table`` | sweep.csv and the terminal table of a study |
+| ``markdown`` | report.md |
+| ``figures`` | the PNG figures: curves against time, and the metrics against the swept value |
+| ``report`` | ``build``: all of the above for one folder (``urvel report``, and the end of a sweep) |
+
+``metrics`` is a leaf (numpy only) that the summary recorder imports; nothing here imports a recorder
+but ``load_series`` (series.npz) and the temp-name-then-rename rule of ``recorders.base``.
+"""

@@ -1,0 +1,74 @@
+"""The report's figures (PNG), drawn with matplotlib from each run's series.npz and summary.json.
+
+``base``: what every figure shares (sizes, colours, legend, saving); ``time_series``: curves against
+time; ``metric_panels``: metrics.png, the summary metrics against the swept value.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from urvel.analysis.figures.base import SIZES, series_runs
+from urvel.analysis.figures.metric_panels import metric_figure
+from urvel.analysis.figures.time_series import limit_line, time_figure, tolerance_lines
+
+if TYPE_CHECKING:
+    from urvel.analysis.study import Study
+
+__all__ = ["SIZES", "make_figures"]
+
+
+def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
+    """Draw every figure into ``out``; returns (file, caption, one-line description) for report.md."""
+    out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob("*.png"):  # the figures folder is the report's own: drop figures of an earlier build
+        old.unlink()
+    made: list[tuple[str, str, str]] = []
+    if not series_runs(study):
+        return made
+    time_figure(
+        study,
+        "errors.png",
+        [("position_error_m", "‖e_pos‖ [m]", True), ("orientation_error_rad", "θ = ‖e_ori‖ [rad]", True)],
+        out,
+        tolerance_lines(study),
+    )
+    made.append(("errors.png", "Position and orientation error",
+                 "‖t_d − t‖ and the rotation angle θ against time (log scale; dashed: the tolerance). "
+                 "Dotted lines: a new target; grey: reset."))  # fmt: skip
+    time_figure(
+        study,
+        "joint_speed.png",
+        [
+            ("max_abs_qd_rad_s", "max_i |qd_i| [rad/s]", False),
+            ("max_abs_u_rad_s", "max_i |u_i| [rad/s]", True),
+        ],
+        out,
+        limit_line(study),
+    )
+    made.append(("joint_speed.png", "Joint speed",
+                 "Top: the largest joint speed after the velocity limit (dashed). Bottom: the largest "
+                 "command before the limit, log scale."))  # fmt: skip
+    time_figure(
+        study,
+        "manipulability.png",
+        [("w_position", "w_position = √det(J_p J_pᵀ)", None), ("w_orientation", "w_orientation = √det(J_o J_oᵀ)", None)],
+        out,
+    )  # fmt: skip
+    made.append(("manipulability.png", "Manipulability",
+                 "The exercise's two gauges: translational and rotational manipulability against time "
+                 "(per point: the minimum over its samples)."))  # fmt: skip
+    time_figure(study, "sigma_min.png", [("sigma_min", "σ_min of J", True)], out)
+    made.append(("sigma_min.png", "Smallest singular value",
+                 "σ_min of J against time (log scale): how close the arm comes to a singular configuration."))  # fmt: skip
+    if any(np.ptp(s["lam"]) > 0 for _, s, _ in series_runs(study)):
+        time_figure(study, "damping.png", [("lam", "λ_k", False)], out)
+        made.append(("damping.png", "Damping", "λ_k against time (per point: the largest over its samples)."))
+    if study.is_sweep:
+        metric_figure(study, out)
+        made.append(("metrics.png", "Metrics against the swept value",
+                     "Each summary metric of each variant against its swept value."))  # fmt: skip
+    return made

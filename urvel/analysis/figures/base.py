@@ -1,0 +1,121 @@
+"""What every figure shares: matplotlib (Agg, no display), sizes in pixels, colours, legend, saving.
+
+One line per variant, coloured in the order of the swept value. Every figure has a fixed size in
+pixels (``SIZES``), so a report is the same however it is built.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from urvel.analysis.labels import axis_title, variant
+
+if TYPE_CHECKING:
+    from urvel.analysis.study import RunData, Study
+
+DPI = 100
+SIZES = {  # file -> (width, height) [px]
+    "errors.png": (1100, 700),
+    "joint_speed.png": (1100, 700),
+    "manipulability.png": (1100, 700),
+    "sigma_min.png": (1100, 450),
+    "damping.png": (1100, 450),
+    "metrics.png": (1400, 700),
+}
+MAX_LEGEND = 12  # more variants than this on one numeric axis get a colour bar instead of a legend
+
+
+def plt():
+    """matplotlib.pyplot on the Agg backend, with the report's style (imported on first use: it is slow)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as pyplot
+
+    pyplot.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "axes.titlesize": 10})
+    return pyplot
+
+
+def colors(n: int) -> list:
+    """n colours: tab10 for up to 10 variants, else evenly along viridis."""
+    p = plt()
+    if n <= 10:
+        return [p.get_cmap("tab10")(i) for i in range(n)]
+    return [p.get_cmap("viridis")(0.92 * i / max(n - 1, 1)) for i in range(n)]
+
+
+def numeric_axis(study: Study) -> np.ndarray | None:
+    """The swept values as numbers, if the sweep has one numeric axis."""
+    if len(study.axes) != 1:
+        return None
+    try:
+        return np.array([float(r.axes[study.axes[0]]) for r in study.runs])
+    except ValueError:
+        return None
+
+
+def label(study: Study, run: RunData) -> str:
+    """A legend entry: ``λ=0.05`` for one axis; the bare values for a grid (the legend's title names the axes)."""
+    if len(study.axes) > 1:
+        return ", ".join(run.axes[a] for a in study.axes)
+    return variant(study, run)
+
+
+def figure(name: str, rows: int, cols: int = 1, sharex: bool = True):
+    """A figure of ``SIZES[name]`` pixels and its axes, flattened."""
+    w, h = SIZES[name]
+    fig, axes = plt().subplots(
+        rows, cols, figsize=(w / DPI, h / DPI), dpi=DPI, sharex=sharex, squeeze=False, layout="constrained"
+    )
+    return fig, axes.ravel()
+
+
+def series_runs(study: Study) -> list[tuple[RunData, dict, tuple]]:
+    """(run, its series, its colour) for every run that has a series.npz."""
+    cs = colors(len(study.runs))
+    return [(r, r.series, c) for r, c in zip(study.runs, cs, strict=True) if r.series is not None]
+
+
+def legend(fig, axes, study: Study, lines: list) -> None:
+    """A legend of the variants; a colour bar instead for many variants along one numeric axis."""
+    x = numeric_axis(study)
+    if x is not None and len(study.runs) > MAX_LEGEND:
+        import matplotlib as mpl
+
+        n = len(study.runs)
+        cmap = mpl.colors.ListedColormap(colors(n))
+        norm = mpl.colors.BoundaryNorm(np.arange(n + 1) - 0.5, n)
+        cb = fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), ax=list(axes), location="right")
+        ticks = np.arange(0, n, max(1, n // 8))
+        cb.set_ticks(ticks, labels=[study.runs[i].axes[study.axes[0]] for i in ticks])
+        cb.set_label(axis_title(study.axes[0]))
+        return
+    if len(lines) > 1:
+        title = ", ".join(axis_title(a) for a in study.axes) if len(study.axes) > 1 else None
+        fig.legend(
+            lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8, title=title,
+            title_fontsize=8,
+        )  # fmt: skip
+
+
+def save(fig, path: Path) -> Path:
+    """Write the figure as a palette PNG (temp name, then renamed); the same figure gives the same bytes."""
+    import io
+
+    from PIL import Image  # a matplotlib dependency
+
+    from urvel.recorders.base import commit, temp_path
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
+    plt().close(fig)
+    buf.seek(0)
+    # A 256-colour palette makes the PNG about 3× smaller and looks the same for line plots.
+    image = Image.open(buf).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    tmp = temp_path(path)
+    image.save(tmp, format="PNG", optimize=True)
+    commit(tmp, path)
+    return path

@@ -1,0 +1,121 @@
+"""A run or sweep folder, read back: each run's summary.json, scenario.yaml and series.npz.
+
+The folder names hold the swept values (``lambda=0.05``, ``lambda=0.05,weights=1:0.5``); runs are
+ordered by them. Nothing here reads the clock, so whatever is built from a Study is the same every time.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from urvel.recorders.series import load_series
+from urvel.scenario import ScenarioError
+
+
+@dataclass(frozen=True)
+class RunData:
+    """One run folder, read back."""
+
+    folder: Path
+    label: str  # the folder name
+    axes: dict[str, str]  # axis name -> value label, from the folder name ({} for a single run)
+    summary: dict
+    scenario: dict
+    series: dict | None  # series.npz arrays, or None if the folder has none
+
+    @property
+    def segments(self) -> list[dict]:
+        return self.summary.get("segments", [])
+
+
+@dataclass(frozen=True)
+class Study:
+    """A folder's runs, ordered by their swept values; ``axes`` is empty for a single run."""
+
+    folder: Path
+    axes: tuple[str, ...]
+    runs: tuple[RunData, ...]
+
+    @property
+    def is_sweep(self) -> bool:
+        return bool(self.axes)
+
+
+def parse_label(label: str) -> dict[str, str]:
+    """``lambda=0.05,weights=1:0.5`` → {"lambda": "0.05", "weights": "1:0.5"}."""
+    out = {}
+    for part in label.split(","):
+        name, sep, value = part.partition("=")
+        if not sep:
+            raise ValueError(part)
+        out[name] = value
+    return out
+
+
+def _read_run(folder: Path, axes: dict[str, str]) -> RunData:
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+        scenario = (
+            yaml.safe_load((folder / "scenario.yaml").read_text())
+            if (folder / "scenario.yaml").is_file()
+            else {}
+        )
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise ScenarioError(str(folder), "", f"cannot read the run folder: {exc}") from None
+    series_path = folder / "series.npz"
+    series = load_series(series_path) if series_path.is_file() else None
+    return RunData(folder, folder.name, axes, summary, scenario or {}, series)
+
+
+def _sort_key(value: str) -> tuple:
+    """Numbers by value, ``a:b`` pairs by (a, b), anything else by its text, numbers first."""
+    try:
+        return (0, tuple(float(v) for v in value.split(":")), value)
+    except ValueError:
+        return (1, (), value)
+
+
+def load_study(folder: Path) -> Study:
+    """Read a run folder (summary.json inside) or a sweep folder (variant folders inside)."""
+    if (folder / "summary.json").is_file():
+        return Study(folder, (), (_read_run(folder, {}),))
+    if not folder.is_dir():
+        raise ScenarioError(str(folder), "", "no such folder")
+    runs = []
+    for d in sorted(p for p in folder.iterdir() if p.is_dir() and "=" in p.name):
+        if (d / "summary.json").is_file():
+            try:
+                runs.append(_read_run(d, parse_label(d.name)))
+            except ValueError:
+                continue
+    if not runs:
+        raise ScenarioError(
+            str(folder), "", "not a run or sweep folder (no summary.json in it or its sub-folders)"
+        )
+    axes = tuple(runs[0].axes)
+    odd = [r.label for r in runs if tuple(r.axes) != axes]
+    if odd:
+        raise ScenarioError(
+            str(folder), "", f"variant folders of different sweeps: {runs[0].label} and {odd[0]}"
+        )
+    runs.sort(key=lambda r: tuple(_sort_key(r.axes[a]) for a in axes))
+    return Study(folder, axes, tuple(runs))
+
+
+def segment_columns(study: Study) -> list[tuple[int, str]]:
+    """(segment number from 1, target) for every segment any run has, in order."""
+    cols: list[tuple[int, str]] = []
+    for run in study.runs:
+        for k, seg in enumerate(run.segments, start=1):
+            if (k, seg["target"]) not in cols:
+                cols.append((k, seg["target"]))
+    return sorted(cols)
+
+
+def reach_times(run: RunData) -> dict[tuple[int, str], float | None]:
+    """(segment number, target) → its time to reach [s], None if it was not reached."""
+    return {(k, s["target"]): s.get("time_to_reach_s") for k, s in enumerate(run.segments, start=1)}

@@ -1,0 +1,86 @@
+"""The numbers of a study as a table: sweep.csv, and the table printed in the terminal.
+
+sweep.csv has a row per variant: its folder, the swept values, every metric column of
+``metrics.columns()`` and the time to reach each target [s]. Floats are written in full (``repr``);
+wall_time_s is left out, so the file is the same bytes however often it is rebuilt.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from typing import Any
+
+from urvel.analysis import metrics
+from urvel.analysis.labels import cell, variant
+from urvel.analysis.study import Study, reach_times, segment_columns
+
+WIDE_TERMINAL = 150  # columns; a narrower terminal drops the metrics marked wide_only
+
+
+def _axis_columns(study: Study) -> list[str]:
+    cols = []
+    for a in study.axes:
+        cols.append(a)
+        if a == "weights":
+            cols += ["k_position", "k_orientation"]
+    return cols
+
+
+def rows(study: Study) -> tuple[list[str], list[list[Any]]]:
+    """The sweep.csv header and rows: variant, axes, every summary metric, time to reach each target."""
+    segs = segment_columns(study)
+    shown = metrics.columns()
+    header = ["variant", *_axis_columns(study), *(m.key for m in shown)]
+    header += [f"time_to_reach_s.{k}.{t}" for k, t in segs]
+    out = []
+    for run in study.runs:
+        row: list[Any] = [run.label]
+        for a in study.axes:
+            row.append(run.axes[a])
+            if a == "weights":
+                row += [float(v) for v in run.axes[a].split(":")]
+        row += [run.summary.get(m.key) for m in shown]
+        reach = reach_times(run)
+        row += [reach.get(c) for c in segs]
+        out.append(row)
+    return header, out
+
+
+def _csv_cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def csv_text(study: Study) -> str:
+    """sweep.csv."""
+    header, body = rows(study)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for row in body:
+        writer.writerow([_csv_cell(v) for v in row])
+    return buf.getvalue()
+
+
+def print_table(study: Study) -> None:
+    """The headline numbers of every variant, in the terminal (a narrow terminal drops a few columns)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    if not console.is_terminal:  # piped or captured: no terminal width to respect
+        console = Console(width=200)
+    shown = metrics.table(wide=console.width >= WIDE_TERMINAL)
+    t = Table(title=f"{study.folder}: {len(study.runs)} run(s)", title_justify="left")
+    t.add_column("variant", justify="left")
+    for m in shown:
+        t.add_column(m.short or m.header, justify="right")
+    for run in study.runs:
+        t.add_row(variant(study, run), *(cell(m, run, markup=True) for m in shown))
+    console.print(t)
