@@ -13,7 +13,7 @@ from helpers import invoke
 
 from urvel.analysis.figures import SIZES
 from urvel.plan import build_plan
-from urvel.recorders.series import MAX_POINTS, SeriesRecorder, bucket_steps_for, load_series
+from urvel.recorders.series import COLUMNS, MAX_POINTS, SeriesRecorder, bucket_steps_for, load_series
 from urvel.scenario import validate
 from urvel.simulate import Simulation
 
@@ -157,3 +157,14 @@ def test_series_file_is_small_and_loads(swept):
     s = load_series(swept / "lambda=0.05" / "series.npz")
     assert 0 < len(s["t_s"]) <= MAX_POINTS
     assert list(s["goal_names"]) == ["t1", "s2"] and float(s["v_max_rad_s"].max()) == 0.7
+
+
+def test_series_file_holds_the_named_columns_in_order(swept):
+    """series.npz: one array per named column, in the table's order and stored type, then the scalars."""
+    with np.load(swept / "lambda=0" / "series.npz", allow_pickle=False) as data:
+        files = data.files
+        dtypes = {k: data[k].dtype for k in files}
+    assert files[: len(COLUMNS)] == [c.name for c in COLUMNS]
+    assert files[len(COLUMNS) :] == ["bucket_steps", "dt_s", "v_max_rad_s", "goal_names", "tolerance_m",
+                                     "tolerance_rad"]  # fmt: skip
+    assert dtypes["reset"] == np.bool_ and dtypes["goal"] == np.int32 and dtypes["t_s"] == np.float64
