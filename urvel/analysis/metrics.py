@@ -4,8 +4,10 @@ and metrics.png are built.
 Each entry says what the number is (``key``, ``unit``, ``meaning``), how a run computes it (``compute``:
 a ``Fold`` of one value per chunk, or ``FromRun``: from the state after the last step and the run's
 counts), and how each output shows it. The table's order is summary.json's order (after ``name``,
-``robot`` and ``urvel_version``; before ``segments`` and ``wall_time_s``); ``column`` orders the
-columns of sweep.csv, report.md and the terminal tables. Adding a metric is one entry in ``METRICS``.
+``robot`` and ``urvel_version``; before ``segments`` and ``wall_time_s``). ``column`` orders the
+columns of sweep.csv, report.md and the terminal tables, which differ from the file's order (the run's
+status comes last there); its ranks step by 10, so a new metric fits between two. Adding a metric is
+one entry in ``METRICS`` (and its row in docs/outputs.md).
 
 A leaf module (numpy only): the summary recorder imports it. The accessors (``columns``, ``folds`` …)
 read ``METRICS`` when called, so every output follows the table as it is.
@@ -160,14 +162,6 @@ METRICS: tuple[Metric, ...] = (
            header="reached", short="reached", fmt="d"),
 )
 # fmt: on
-
-
-def by_key(key: str) -> Metric:
-    """The metric named ``key`` (KeyError if there is none)."""
-    for m in METRICS:
-        if m.key == key:
-            return m
-    raise KeyError(key)
 
 
 def columns() -> list[Metric]:
