@@ -218,10 +218,10 @@ def test_tf_static_holds_every_goal_frame(rec):
 
 
 def test_robot_description_is_the_urdf(rec):
-    """/robot_description is the robot's URDF text, once."""
+    """/robot_description is the robot's URDF with the run's limits, once."""
     ((_, msg),) = rec.msgs["/robot_description"]
-    assert msg.data == rec.plan.robot.urdf_text
-    assert "<robot" in msg.data
+    assert msg.data == rec.plan.robot_description
+    assert "<robot" in msg.data and 'velocity="0.3"' in msg.data
 
 
 def test_metadata_record_holds_scenario_and_version(rec):
@@ -299,7 +299,7 @@ def test_cdr_bytes_equal_mcap_ros2(rec):
         encode = _humble_encoder(msgtype)
         if topic == "/robot_description":
             ((_, raw),) = rec.raw[topic]
-            assert raw == encode({"data": rec.plan.robot.urdf_text})
+            assert raw == encode({"data": rec.plan.robot_description})
             continue
         if topic in ("/tf", "/tf_static"):
             for (_, raw), (_, msg) in zip(rec.raw[topic], rec.msgs[topic], strict=True):

@@ -79,13 +79,19 @@ def test_velocity_limit_holds_and_saturation_is_flagged():
     assert np.array_equal(c.saturated, np.any(c.qd != c.u, axis=1))
 
 
+def _pose_of(q: list[float]) -> list[list[float]]:
+    """The UR3e tool0 pose at q, as a matrix target."""
+    return Kinematics(load_robot("ur3e")).pose(np.array(q)).tolist()
+
+
 def test_integration_is_zero_order_hold_with_position_clamp():
     """q_{k+1} = clamp(q_k + dt·qd_k); clamped joints are counted and never leave their limits."""
     plan = plan_of(
         robot={
             "joint_position_limits": {"lower": [-0.02, -3, -3, -3, -3, -3], "upper": [0.02, 3, 3, 3, 3, 3]}
         },
-        targets={"goal": {"joints": [0.5, -1.52, 1.52, -1.6, -1.52, 0.05]}},
+        # A pose beyond joint 1's limits (a joints target there is refused as unreachable).
+        targets={"goal": {"matrix": _pose_of([0.5, -1.52, 1.52, -1.6, -1.52, 0.05])}},
         simulation={"initial": [0, "-pi/2", "pi/2", "-pi/2", "-pi/2", 0], "duration": 1.0},
     )
     (c,), (final,) = run_arrays([plan])

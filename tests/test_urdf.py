@@ -16,6 +16,7 @@ from urvel.recorders.links import (
     quat_xyzw_from_rpy,
 )
 from urvel.robots import JOINT_NAMES, REGISTRY, load_robot
+from urvel.urdf_model import model_from_urdf
 
 DH_MODELS = [name for name, entry in REGISTRY.items() if entry.source == "dh"]
 
@@ -42,7 +43,7 @@ def _chain(tree: LinkTree, q_row: np.ndarray, joint_names, tip: str, root: str) 
 def test_dh_urdf_matches_dh_model(name):
     """Pinocchio's model of the generated URDF puts tool0 where the DH-built model does, to 1e-9, on random q."""
     robot = load_robot(name)
-    model = pin.buildModelFromXML(robot.urdf_text)
+    model = model_from_urdf(robot.urdf_text)
     assert tuple(model.names[1:]) == JOINT_NAMES
     data, ref_data = model.createData(), robot.model.createData()
     tool, ref_tool = model.getFrameId("tool0"), robot.model.getFrameId("tool0")
@@ -54,9 +55,9 @@ def test_dh_urdf_matches_dh_model(name):
 
 @pytest.mark.parametrize("name", DH_MODELS)
 def test_dh_urdf_carries_the_registry_limits(name):
-    """The generated URDF's velocity and position limits are the registry model's."""
+    """The generated URDF's velocity and position limits are the registry model's (±inf: continuous)."""
     robot = load_robot(name)
-    model = pin.buildModelFromXML(robot.urdf_text)
+    model = model_from_urdf(robot.urdf_text)
     np.testing.assert_allclose(model.upperVelocityLimit, robot.velocity_limit_rad_s, rtol=1e-15)
     np.testing.assert_allclose(model.upperPositionLimit, robot.position_upper_rad, rtol=1e-15)
     np.testing.assert_allclose(model.lowerPositionLimit, robot.position_lower_rad, rtol=1e-15)

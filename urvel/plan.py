@@ -1,7 +1,8 @@
 """Resolve a validated Scenario into a Plan: the robot, goal poses and controller settings as arrays.
 
-This is where a scenario meets its robot: joint counts, frames and URDF paths are checked here, and
-every goal pose is computed once. The simulation then reads only plain arrays.
+This is where a scenario meets its robot: joint counts, frames, the URDF and the joint limits are
+checked here, and every goal pose is computed once, so that bad input fails before any output exists.
+The simulation then reads only plain arrays.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from urvel.kinematics import (
 )
 from urvel.robots import FrameNotFound, Robot, load_robot, load_urdf_robot
 from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Scenario, ScenarioError, Weights
+from urvel.urdf_model import urdf_with_limits
 
 
 @dataclass(frozen=True)
@@ -59,10 +61,11 @@ class Plan:
     v_max_rad_s: np.ndarray  # (nv,)
     reset_gain_per_s: float
     q_reset: np.ndarray  # (nv,)
-    q_lower: np.ndarray  # (nv,)
-    q_upper: np.ndarray  # (nv,)
+    q_lower: np.ndarray  # (nv,), -inf for a joint without limit
+    q_upper: np.ndarray  # (nv,), +inf for a joint without limit
     tolerance_m: float
     tolerance_rad: float
+    robot_description: str  # the robot's URDF with the limits above, for the recordings
 
     @property
     def nv(self) -> int:
@@ -70,9 +73,14 @@ class Plan:
 
 
 def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:
+    """The scenario's robot with its base and tool frames; ScenarioError on a bad URDF or frame."""
     spec = scenario.robot
-    if spec.model is not None:
-        return load_robot(spec.model)
+    try:
+        if spec.model is not None:
+            return load_robot(spec.model, spec.base_frame, spec.tool_frame)
+    except ValueError as exc:  # FrameNotFound, or a base frame that is not fixed to the root
+        key, _, what = str(exc).partition(": ")
+        raise ScenarioError(file, key, what) from None
     path = Path(spec.urdf) if Path(spec.urdf).is_absolute() else base_dir / spec.urdf
     if not path.is_file():
         raise ScenarioError(file, "robot.urdf", f"file not found: {path}")
@@ -81,8 +89,13 @@ def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:
     except FrameNotFound as exc:
         key, _, what = str(exc).partition(": ")
         raise ScenarioError(file, key, what) from None
-    except (ValueError, RuntimeError) as exc:
-        raise ScenarioError(file, "robot.urdf", f"cannot load: {exc}") from None
+    except ValueError as exc:
+        key, _, what = str(exc).partition(": ")
+        if key == "robot.base_frame":
+            raise ScenarioError(file, key, what) from None
+        raise ScenarioError(file, "robot.urdf", f"{path.name}: {exc}") from None
+    except RuntimeError as exc:
+        raise ScenarioError(file, "robot.urdf", f"{path.name}: cannot load: {exc}") from None
 
 
 def rotation_matrix(rot: Rotation) -> np.ndarray:
@@ -112,6 +125,34 @@ def _per_joint(value: float | list[float] | None, default: np.ndarray, file: str
     if isinstance(value, list):
         return _joints(value, len(default), file, key)
     return np.full(len(default), float(value))
+
+
+def _unit(robot: Robot, i: int) -> str:
+    """[m] for a prismatic joint, [rad] for a revolute one."""
+    return "m" if robot.model.joints[i + 1].shortname().startswith("JointModelP") else "rad"
+
+
+def _check_within(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, robot: Robot, file: str, key: str):
+    """ScenarioError naming the first joint of q outside [lower, upper]: the loop would clamp it at once."""
+    for i in np.flatnonzero((q < lower) | (q > upper))[:1]:
+        unit = _unit(robot, int(i))
+        raise ScenarioError(
+            file,
+            key,
+            f"joint {i + 1} ({robot.joint_names[i]}) = {q[i]:.3f} {unit} is outside its limits "
+            f"[{lower[i]:.3f}, {upper[i]:.3f}]",
+        )
+
+
+def _check_speeds(v_max: np.ndarray, robot: Robot, given: bool, file: str) -> None:
+    """Every joint needs a finite, positive speed limit: the clip and the scaling divide by it."""
+    for i in np.flatnonzero(~np.isfinite(v_max) | (v_max <= 0))[:1]:
+        where = "" if given else " in the URDF: give one here"
+        raise ScenarioError(
+            file,
+            "robot.joint_velocity_limit",
+            f"joint {i + 1} ({robot.joint_names[i]}) has no usable speed limit ({v_max[i]}){where}",
+        )
 
 
 def _weights(w: Weights) -> tuple[np.ndarray, np.ndarray]:
@@ -178,11 +219,19 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
             raise ScenarioError(
                 file, "robot.joint_position_limits", "every lower limit must be below its upper"
             )
+    _check_speeds(v_max, robot, spec.joint_velocity_limit is not None, file)
     q_reset = (
         np.zeros(nv)
         if c.reset_configuration is None
         else _joints(c.reset_configuration, nv, file, "controller.reset_configuration")
     )
+    for name, q, is_singular in zip(names, joints, singular, strict=True):
+        if q is not None:
+            key = f"singular.{name}" if is_singular else f"targets.{name}.joints"
+            _check_within(q, q_lower, q_upper, robot, file, key)
+    _check_within(q0, q_lower, q_upper, robot, file, "simulation.initial")
+    if c.reset_configuration is not None or any(ev.reset for ev in scenario.schedule):
+        _check_within(q_reset, q_lower, q_upper, robot, file, "controller.reset_configuration")
     adaptive = None
     if not isinstance(c.damping, str):
         adaptive = (c.damping.adaptive.lambda_max, c.damping.adaptive.sigma_threshold)
@@ -212,4 +261,5 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
         q_upper=q_upper,
         tolerance_m=scenario.tolerance.position,
         tolerance_rad=scenario.tolerance.orientation,
+        robot_description=urdf_with_limits(robot.urdf_text, robot.joint_names, q_lower, q_upper, v_max),
     )

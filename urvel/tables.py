@@ -117,6 +117,13 @@ def robot_reach_m(name: str) -> float | None:
     return abs(d.a2) + abs(d.a3) + d.d4 + d.d5 + d.d6
 
 
+def _limit(lower: float, upper: float) -> str:
+    """±2.00, [-1.00, 2.00], or "none" for a joint that turns without limit."""
+    if np.isinf(lower) and np.isinf(upper):
+        return "none"
+    return f"±{upper:.2f}" if lower == -upper else f"[{lower:.2f}, {upper:.2f}]"
+
+
 def robots_table() -> None:
     t = Table(title="robots", title_justify="left")
     for col in ("model", "source", "reach [m]", "max speed [rad/s]", "position limits [rad]"):
@@ -125,10 +132,13 @@ def robots_table() -> None:
         robot = load_robot(name)
         t.add_row(
             name,
-            "example-robot-data URDF" if entry.source != "dh" else "DH table (FACTS.md)",
+            "example-robot-data URDF" if entry.source != "dh" else "UR DH table",
             f"{robot_reach_m(name):.3f}",
             " ".join(f"{v:.2f}" for v in robot.velocity_limit_rad_s),
-            " ".join(f"±{v:.2f}" for v in robot.position_upper_rad),
+            " ".join(
+                _limit(lo, hi)
+                for lo, hi in zip(robot.position_lower_rad, robot.position_upper_rad, strict=True)
+            ),
         )
     console.print(t)
     console.print("any other arm: robot: {urdf: path, base_frame: base_link, tool_frame: tool0}")

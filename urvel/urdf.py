@@ -1,4 +1,4 @@
-"""A URDF for a DH-built UR arm: the same kinematics as ``robots.build_dh_model``, with ROS frame names.
+"""A URDF for a DH-built UR arm: the same kinematics as ``dh.build_dh_model``, with ROS frame names.
 
 The chain is ``base_link →(fixed, Rz(π)) base →(shoulder_pan_joint) shoulder_link → … → wrist_3_link
 →(fixed) tool0``. Every link frame is the DH frame of its joint, exactly as in the Pinocchio model: joint 1
@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from urvel.robots import DH, JOINT_NAMES, LINK_NAMES
+from urvel.dh import DH, JOINT_NAMES, LINK_NAMES
 
 _GRAY = ("urvel_gray", "0.78 0.79 0.81 1")
 _BLUE = ("urvel_blue", "0.20 0.45 0.78 1")
@@ -45,6 +45,10 @@ def _link(name: str, visuals: str = "") -> str:
     return f'  <link name="{name}">\n{visuals}  </link>\n'
 
 
+def _limits(upper: float) -> str:
+    return f'lower="{_num(-upper)}" upper="{_num(upper)}" '
+
+
 def _segment_visuals(d: float, a: float, radius: float, color) -> str:
     """Cylinders from a link origin to the next joint at (a, 0, d): along z by d, then along x by a."""
     out = ""
@@ -64,7 +68,7 @@ def dh_urdf(
     """The URDF text of a UR arm from its standard DH table.
 
     velocity_limit_rad_s: per-joint speed limits [rad/s]; position_upper_rad: per-joint upper limits
-    [rad], the lower limits are their negatives. Six of each.
+    [rad], the lower limits are their negatives; inf writes a continuous joint. Six of each.
     """
     if len(velocity_limit_rad_s) != 6 or len(position_upper_rad) != 6:
         raise ValueError("a UR arm has six joints: give six velocity and six position limits")
@@ -94,13 +98,13 @@ def dh_urdf(
         housing = _cylinder(1.1 * radius, 2.4 * radius, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), _BLUE)
         parts.append(_link(link, housing + _segment_visuals(d, a, radius, _GRAY)))
         upper = float(position_upper_rad[i])
+        kind, position = ("continuous", "") if math.isinf(upper) else ("revolute", _limits(upper))
         parts.append(
-            f'  <joint name="{JOINT_NAMES[i]}" type="revolute">\n'
+            f'  <joint name="{JOINT_NAMES[i]}" type="{kind}">\n'
             f'    <origin xyz="{_vec(*origin_xyz)}" rpy="{_vec(*origin_rpy)}"/>\n'
             f'    <parent link="{parent}"/>\n    <child link="{link}"/>\n'
             '    <axis xyz="0 0 1"/>\n'
-            f'    <limit lower="{_num(-upper)}" upper="{_num(upper)}" effort="0" '
-            f'velocity="{_num(velocity_limit_rad_s[i])}"/>\n  </joint>\n'
+            f'    <limit {position}effort="0" velocity="{_num(velocity_limit_rad_s[i])}"/>\n  </joint>\n'
         )
         parent = link
         origin_xyz, origin_rpy = (a, 0.0, d), (alpha, 0.0, 0.0)  # Tz(d)·Tx(a)·Rx(α)

@@ -5,7 +5,8 @@ parent link: ``parent_from_child(q) = origin · Rot(axis, q)`` for a revolute jo
 ``origin · Trans(axis · q)`` for a prismatic one. The fixed joints are constant (``/tf_static``).
 
 The tree is parsed from the URDF text with ``xml.etree`` (no ROS, no Pinocchio), so it also checks the
-generated DH URDFs independently. ``joint_transforms`` works on all n steps at once in numpy, in closed
+generated DH URDFs independently. A document type declaration (and so any entity) is refused before
+parsing: a URDF needs neither, and entities can expand without bound. ``joint_transforms`` works on all n steps at once in numpy, in closed
 form: no per-step Python.
 
 Quaternions here are ``[x, y, z, w]`` (ROS and Rerun order), unit, and rotate child vectors into the
@@ -14,12 +15,32 @@ parent frame.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from urvel.recorders.quaternions import (  # re-exported: the recorders and tests import them from here
+    matrix_from_quat_xyzw,
+    matrix_from_xyz_quat,
+    quat_multiply,
+    quat_rotate,
+    quat_xyzw_from_matrix,
+    quat_xyzw_from_rpy,
+)
+
+__all__ = [
+    "LinkTree",
+    "UrdfJoint",
+    "Visual",
+    "matrix_from_quat_xyzw",
+    "matrix_from_xyz_quat",
+    "parse_urdf",
+    "quat_xyzw_from_matrix",
+    "quat_xyzw_from_rpy",
+    "safe_xml",
+]
 
 MOVING_TYPES = ("revolute", "continuous", "prismatic")
 
@@ -117,9 +138,25 @@ class LinkTree:
         return out
 
 
+def safe_xml(text: str, comments: bool = False) -> ET.Element:
+    """The root element of XML text that has no DTD; raises ValueError (the line and column) otherwise.
+
+    comments: keep ``<!-- -->`` comments in the tree (to write the document back).
+    """
+    for marker in ("<!DOCTYPE", "<!ENTITY"):
+        if marker in text:
+            line = text.count("\n", 0, text.index(marker)) + 1
+            raise ValueError(f"line {line}: {marker} is not allowed (a URDF needs no DTD or entities)")
+    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=comments))
+    try:
+        return ET.fromstring(text, parser=parser)
+    except ET.ParseError as exc:
+        raise ValueError(f"not well-formed XML: {exc}") from None
+
+
 def parse_urdf(text: str) -> LinkTree:
-    """Parse URDF text into a LinkTree. Raises ValueError on a malformed tree."""
-    robot = ET.fromstring(text)
+    """Parse URDF text into a LinkTree. Raises ValueError on a DTD, bad XML or a malformed tree."""
+    robot = safe_xml(text)
     if robot.tag != "robot":
         raise ValueError(f"not a URDF: the root element is <{robot.tag}>, not <robot>")
     materials = {m.get("name"): _rgba(m) for m in robot.findall("material")}
@@ -213,81 +250,3 @@ def _visuals(link: ET.Element, materials: dict) -> list[Visual]:
         xyz, quat = _origin(vis)
         out.append(Visual(link.get("name", ""), shape.tag, size, xyz, quat, mesh, rgba))
     return out
-
-
-# --- quaternion helpers, xyzw, vectorized over leading axes ---------------------------------------------
-
-
-def quat_xyzw_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """URDF/ROS fixed-axis rpy: R = Rz(yaw)·Ry(pitch)·Rx(roll), as a quaternion [x, y, z, w]."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return np.array(
-        [
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy,
-        ]
-    )
-
-
-def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The Hamilton product a ⊗ b of xyzw quaternions (rotation a after b), broadcast over leading axes."""
-    av, aw = a[..., :3], a[..., 3:]
-    bv, bw = b[..., :3], b[..., 3:]
-    vec = aw * bv + bw * av + np.cross(av, bv)
-    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
-    return np.concatenate([vec, w], axis=-1)
-
-
-def quat_rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (..., 3) by unit xyzw quaternions (..., 4)."""
-    qv, qw = quat[..., :3], quat[..., 3:]
-    t = 2.0 * np.cross(qv, v)
-    return v + qw * t + np.cross(qv, t)
-
-
-def matrix_from_quat_xyzw(quat: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of unit xyzw quaternions (..., 4)."""
-    x, y, z, w = np.moveaxis(np.asarray(quat, dtype=float), -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
-        ],
-        axis=-2,
-    )
-
-
-def matrix_from_xyz_quat(xyz: np.ndarray, quat_xyzw: np.ndarray) -> np.ndarray:
-    """Homogeneous matrices (..., 4, 4) from translations (..., 3) and xyzw quaternions (..., 4)."""
-    xyz = np.asarray(xyz, dtype=float)
-    T = np.zeros(xyz.shape[:-1] + (4, 4))
-    T[..., :3, :3] = matrix_from_quat_xyzw(quat_xyzw)
-    T[..., :3, 3] = xyz
-    T[..., 3, 3] = 1.0
-    return T
-
-
-def quat_xyzw_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions xyzw (..., 4) of rotation matrices (..., 3, 3), with w ≥ 0 (Shepperd's method)."""
-    R = np.asarray(R, dtype=float)
-    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    trace = m00 + m11 + m22
-    # Four candidate formulas; pick per element the one with the largest (best-conditioned) diagonal.
-    cand = np.stack(
-        [
-            np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1], 1 + trace], -1),
-            np.stack([1 + m00 - m11 - m22, R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0], R[..., 2, 1] - R[..., 1, 2]], -1),
-            np.stack([R[..., 0, 1] + R[..., 1, 0], 1 - m00 + m11 - m22, R[..., 1, 2] + R[..., 2, 1], R[..., 0, 2] - R[..., 2, 0]], -1),
-            np.stack([R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1], 1 - m00 - m11 + m22, R[..., 1, 0] - R[..., 0, 1]], -1),
-        ],
-        axis=-2,
-    )  # fmt: skip
-    pick = np.argmax(np.stack([trace, m00, m11, m22], axis=-1), axis=-1)
-    q = np.take_along_axis(cand, pick[..., None, None], axis=-2)[..., 0, :]
-    q /= np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., 3:] < 0, -q, q)

@@ -435,7 +435,7 @@ class McapRecorder:
         self._steps = 0
         robot = plan.robot
         self._base = robot.base_frame
-        urdf_text = robot.urdf_text
+        urdf_text = plan.robot_description  # the URDF with the limits this run used, not the file's
         self._tree = parse_urdf(urdf_text)
         self._file = McapFile(self._stream, "ros2", f"urvel/{urvel.__version__}")
 

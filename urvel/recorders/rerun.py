@@ -6,8 +6,10 @@ What the file holds:
   every target and singular frame, labelled; an arrow from the tool to the active goal (e_pos); and the
   translational manipulability ellipsoid at the tool.
 - Time series: q, qd and u (one entity each, one named line per joint), the position and orientation
-  errors (norm and components), w_position, w_orientation, w, σ, σ_min, κ, λ, and the saturated, reset
-  and fallback flags.
+  errors (norm and components), w_position, w_orientation, w, σ, σ_min, κ, λ, and the saturated, reset,
+  fallback and κ = ∞ flags. κ is +inf where σ_min = 0; the viewer sizes a plot's y-axis from the
+  minimum and maximum of its points and falls back to [-1, 1] on an infinite one, which would hide the
+  whole κ curve. So the κ line has a gap there (NaN), and the flag "κ = ∞" is 1 at exactly those steps.
 - Timelines ``sim_time`` (a duration, from the integer t_ns) and ``step``.
 - A default blueprint: the 3D view beside the q, qd, error and manipulability plots.
 
@@ -68,7 +70,7 @@ def series_names(joint_names: list[str]) -> dict[str, list[str]]:
         "sigma": [f"σ{i + 1}" for i in range(6)],
         "kappa": ["κ"],
         "lambda": ["λ"],
-        "flags": ["saturated", "reset", "pinv fallback"],
+        "flags": ["saturated", "reset", "pinv fallback", "κ = ∞"],
     }
 
 
@@ -98,15 +100,17 @@ def series_colors(joint_names: list[str]) -> dict[str, list[tuple[int, int, int]
         "sigma": _TAB10[:6],
         "kappa": [brown],
         "lambda": [grey],
-        "flags": [red, blue, orange],
+        "flags": [red, blue, orange, brown],
     }
 
 
 def series_values(c: Chunk) -> dict[str, np.ndarray]:
     """The values of ``series_names``' entities for one chunk: (n,) or (n, k) arrays.
 
-    κ = ∞ (σ_min = 0) is written as NaN, a gap in the plot, so that it cannot flatten the y-axis.
+    κ = ∞ (σ_min = 0) is a gap (NaN) in the κ line, which keeps its y-axis sized to the finite values,
+    and 1 in the "κ = ∞" flag (see the module docstring).
     """
+    infinite = np.isposinf(c.kappa)
     return {
         "q": c.q,
         "qd": c.qd,
@@ -118,9 +122,9 @@ def series_values(c: Chunk) -> dict[str, np.ndarray]:
         "manipulability/full": c.w,
         "sigma_min": c.sigma[:, -1],
         "sigma": c.sigma,
-        "kappa": np.where(np.isfinite(c.kappa), c.kappa, np.nan),
+        "kappa": np.where(infinite, np.nan, c.kappa),
         "lambda": c.lam,
-        "flags": np.column_stack([c.saturated, c.reset, c.fallback]).astype(np.float64),
+        "flags": np.column_stack([c.saturated, c.reset, c.fallback, infinite]).astype(np.float64),
     }
 
 
@@ -433,7 +437,7 @@ def blueprint(plan: Plan, tree: LinkTree) -> rrb.Blueprint:
         grid_columns=2,
     )
     details = rrb.Tabs(
-        plot(name="saturated, reset, fallback", origin="/flags"),
+        plot(name="saturated, reset, fallback, κ = ∞", origin="/flags"),
         plot(name="λ", origin="/lambda"),
         plot(name="κ", origin="/kappa"),
         plot(name="σ", origin="/sigma"),
