@@ -22,6 +22,12 @@ from urvel.recorders.links import MOVING_TYPES, LinkTree, parse_urdf, safe_xml
 
 MAX_ABS = 1.0e3  # [m], [rad], [rad/s], [m/s]: far beyond any arm, small enough for exact arithmetic
 MAX_ABS_DYNAMICS = 1.0e9  # efforts, masses and inertias: urvel does not use them, but they must be numbers
+# A joint's other numbers (urvel does not use them; urdfdom must still read them).
+_OPTIONAL_NUMBERS = {
+    "dynamics": ("damping", "friction"),
+    "safety_controller": ("soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity"),
+    "calibration": ("rising", "falling", "reference_position"),
+}
 _DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
@@ -178,6 +184,11 @@ def _check_joint(el: ET.Element, links: set[str], joints: set[str], parent_of: d
         (upper,) = _numbers(limit, "upper", where, 1, "0")
         if kind != "continuous" and lower > upper:
             raise UrdfError(f"{where}: <limit> lower={lower:g} is above upper={upper:g}")
+    for tag, attrs in _OPTIONAL_NUMBERS.items():
+        for part in el.findall(tag):
+            for attr in attrs:
+                if part.get(attr) is not None:
+                    _numbers(part, attr, where, 1, None, MAX_ABS_DYNAMICS)
     mimic = el.find("mimic")
     if mimic is not None:
         if mimic.get("joint") not in joints:
