@@ -1,4 +1,4 @@
-"""Forward kinematics and the tool0 frame Jacobian, with ``robots.py`` the only importer of Pinocchio.
+"""Forward kinematics and the tool frame Jacobian; Pinocchio is imported only here and by the model builders.
 
 Every pose is ``base_from_tool``: the tool frame in the robot's base frame (base_link for every UR). The
 Jacobian is Pinocchio's frame Jacobian in ``LOCAL_WORLD_ALIGNED``: rows [v; ω], the linear velocity of

@@ -1,4 +1,4 @@
-"""The robot registry: the only builder of Pinocchio models.
+"""The robot registry: every Robot is made here, from models that ``dh`` and ``urdf_model`` build.
 
 Three sources:
 - ``ur3``, ``ur5``, ``ur10``: the example-robot-data URDFs, found from the installed distribution;
