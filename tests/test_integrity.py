@@ -33,7 +33,7 @@ def test_sigint_mid_run_leaves_valid_files_and_an_incomplete_summary(tmp_path):
         "run", str(default_scenario()), "--out", str(out), "--set", "simulation.duration=2000.0", cwd=tmp_path
     )
     deadline = time.monotonic() + 120
-    while not (out / ".run.mcap.partial").exists() and time.monotonic() < deadline:
+    while not list(tmp_path.glob(".run.urvel-tmp-*/.run.mcap.partial")) and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(1.5)  # some chunks in
     proc.send_signal(signal.SIGINT)

@@ -1,6 +1,7 @@
 """The urvel command line: each command parses, delegates, and turns known failures into exit codes.
 
-Exit codes (SPEC §5): 0 ok; 1 a run failed (I/O, divergence); 2 bad input; 130 interrupted.
+Exit codes (SPEC §5): 0 ok; 1 a run failed (I/O, divergence, a folder in use or not urvel's); 2 bad
+input; 128 + N stopped by signal N (130 SIGINT, 143 SIGTERM, 129 SIGHUP; urvel.signals).
 """
 
 from __future__ import annotations
@@ -78,17 +79,21 @@ def run(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
 ) -> None:
     """Simulate one scenario and write summary.json, scenario.yaml, run.mcap and run.rrd."""
+    from urvel import signals
     from urvel.runner import Outputs, run_plans
     from urvel.tables import run_table
 
     plan = load_plan(scenario, set_)
     out_dir = out or Path("recordings") / plan.scenario.name
-    (result,) = run_plans([plan], [out_dir], Outputs(mcap=mcap, rrd=rrd))
+    with signals.deferred() as stop:
+        (result,) = run_plans([plan], [out_dir], Outputs(mcap=mcap, rrd=rrd))
     if not quiet:
         run_table(result.summary, out_dir)
     if result.interrupted:
         typer.echo(f"interrupted after {result.summary['steps']} of {plan.n_steps} steps", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(signals.exit_code(stop.signum))
+    if stop.hit:  # it came after the last step: the run is whole, and says so
+        typer.echo(f"interrupted after the last step: the run is complete ({plan.n_steps} steps)", err=True)
 
 
 @app.command()
@@ -126,8 +131,10 @@ def view(path: Annotated[Path, typer.Argument(help="A .rrd recording.")]) -> Non
     raise typer.Exit(open_viewer(path))
 
 
-def main() -> None:  # pragma: no cover - console entry for `python -m urvel`
-    sys.exit(app())
+def main() -> None:  # pragma: no cover - the console entry is urvel.__main__.main
+    from urvel.__main__ import main as entry
+
+    sys.exit(entry())
 
 
 # --- sweeps and reports (urvel/sweep.py, urvel/report.py) ----------------------------------------------
@@ -152,16 +159,18 @@ def sweep(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table.")] = False,
 ) -> None:
     """Run every variant of a sweep, then write sweep.csv, figures/*.png and report.md."""
+    from urvel import signals
     from urvel.report import build
     from urvel.runner import Outputs
     from urvel.sweep import plan_sweep, run_sweep
 
     plan = plan_sweep(axis, scenario or default_scenario(), values, set_)
     out_dir = out or plan.default_out
-    interrupted = run_sweep(plan, out_dir, Outputs(mcap=record, rrd=record), jobs, progress=not quiet)
+    with signals.deferred() as stop:
+        interrupted = run_sweep(plan, out_dir, Outputs(mcap=record, rrd=record), jobs, progress=not quiet)
     if interrupted:
         typer.echo("interrupted: the variants stopped early; rebuild with urvel report", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(signals.exit_code(stop.signum))
     build(out_dir, table=not quiet)
     if not quiet:
         typer.echo(f"written to {out_dir}/ (sweep.csv, report.md, figures/)")

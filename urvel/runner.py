@@ -1,21 +1,26 @@
 """Run plans to completion: the simulation feeds each run's recorders chunk by chunk.
 
-This is the only place where the simulation meets files. Every file is written under a temp name and
-renamed when complete. Ctrl-C stops at the next chunk boundary: every file is still finished and valid,
-and summary.json says ``"complete": false`` with the steps recorded.
+This is the only place where the simulation meets files. Each run folder is built whole in a hidden
+sibling and swapped in once complete, under a lock (urvel.folders): it holds the old run or the new
+one, never a mix, and never a partial file. A stop signal (SIGINT, SIGTERM, SIGHUP; urvel.signals)
+stops at the next chunk boundary: every file is still finished and valid, and summary.json says
+``"complete": false`` with the steps recorded (or true, if every step had run by then).
 """
 
 from __future__ import annotations
 
-import signal
+import os
 import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 
+from urvel import signals
+from urvel.errors import RunError
+from urvel.folders import RunFolder, claimed, describe
 from urvel.plan import Plan
 from urvel.recorders.base import commit, temp_path
 from urvel.recorders.summary import SummaryRecorder
@@ -23,11 +28,9 @@ from urvel.scenario import dump
 from urvel.simulate import Simulation, group
 from urvel.streams import Chunk
 
+__all__ = ["Outputs", "RunError", "RunResult", "run_plans", "write_scenario"]
+
 SWITCH_INTERVAL_S = 0.001  # see _switch_interval
-
-
-class RunError(RuntimeError):
-    """A run that could not finish: I/O (a folder that cannot be written) or divergence. Exit code 1."""
 
 
 @dataclass(frozen=True)
@@ -46,24 +49,10 @@ class RunResult:
     interrupted: bool
 
 
-def prepare_dir(out_dir: Path) -> None:
-    """Create the run folder, or fail with a one-line RunError naming it."""
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        probe = temp_path(out_dir / "write-test")
-        probe.write_text("")
-        probe.unlink()
-    except FileExistsError:
-        raise RunError(f"{out_dir}: a file is in the way of the run folder") from None
-    except NotADirectoryError:
-        raise RunError(f"{out_dir}: a file is in the way of the run folder") from None
-    except PermissionError:
-        raise RunError(f"{out_dir}: permission denied") from None
-    except OSError as exc:
-        raise RunError(f"{out_dir}: {exc.strerror or exc}") from None
-
-
 def _recorders(plan: Plan, out_dir: Path, outputs: Outputs) -> list:
+    # The Rerun SDK logs to stderr by itself (dozens of lines for one failed write): off, unless asked
+    # for. Read once, when rerun is first imported.
+    os.environ.setdefault("RUST_LOG", "off")
     from urvel.recorders.series import SeriesRecorder  # series.npz: the decimated curves for figures
 
     recs: list = [SeriesRecorder(plan, out_dir / "series.npz")]
@@ -94,89 +83,82 @@ def _switch_interval(seconds: float):
         sys.setswitchinterval(old)
 
 
-@contextmanager
-def _interruptible():
-    """Turn SIGINT into a flag that the loop reads between chunks (so files are never cut mid-write)."""
-    flag = {"hit": False}
-
-    def handler(signum, frame):
-        flag["hit"] = True
-
-    try:
-        previous = signal.signal(signal.SIGINT, handler)
-    except ValueError:  # not the main thread: no handler, Ctrl-C behaves as usual
-        yield flag
-        return
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
 def run_plans(
     plans: list[Plan],
     out_dirs: list[Path],
     outputs: Outputs = Outputs(),
     on_chunk: Callable[[int], None] | None = None,
 ) -> list[RunResult]:
-    """Run every plan, stepping compatible ones together; each writes its own folder."""
-    for d in out_dirs:
-        prepare_dir(d)
+    """Run every plan, stepping compatible ones together; each writes its own folder.
+
+    After a stop signal the batch being run finishes its chunk and is written; later batches are not
+    run (and their folders are left as they were). A signal before any batch ran raises
+    signals.Interrupted, with nothing written.
+    """
     results: list[RunResult | None] = [None] * len(plans)
-    with _interruptible() as flag, _switch_interval(SWITCH_INTERVAL_S):
+    with signals.deferred() as stop, _switch_interval(SWITCH_INTERVAL_S):
         for idx in group(plans):
-            batch = [plans[i] for i in idx]
-            for i, r in zip(
-                idx, _run_batch(batch, [out_dirs[i] for i in idx], outputs, flag, on_chunk), strict=True
-            ):
-                results[i] = r
-            if flag["hit"]:
+            if stop.hit:
                 break
+            with claimed([out_dirs[i] for i in idx]) as runs:
+                batch = _run_batch([plans[i] for i in idx], runs, outputs, stop, on_chunk)
+            for i, r in zip(idx, batch, strict=True):
+                results[i] = r
+        if stop.signum is not None and all(r is None for r in results):
+            raise signals.Interrupted(stop.signum)
     return [r for r in results if r is not None]
 
 
-def _run_batch(plans, out_dirs, outputs, flag, on_chunk) -> list[RunResult]:
-    summaries = [SummaryRecorder(p, d / "summary.json") for p, d in zip(plans, out_dirs, strict=True)]
-    sinks = []
+def _run_batch(
+    plans: list[Plan], runs: list[RunFolder], outputs: Outputs, stop: signals.Stop, on_chunk
+) -> list[RunResult]:
+    summaries = [SummaryRecorder(p, r.tmp / "summary.json") for p, r in zip(plans, runs, strict=True)]
+    sinks: list[list] = []
     try:
-        for p, d, s in zip(plans, out_dirs, summaries, strict=True):
-            sinks.append([s, *_recorders(p, d, outputs)])
+        for p, r, s in zip(plans, runs, summaries, strict=True):
+            sinks.append([s, *_recorders(p, r.tmp, outputs)])
     except OSError as exc:
         _abort(sinks)
-        raise RunError(f"{out_dirs[len(sinks)]}: cannot write: {exc.strerror or exc}") from None
+        raise RunError(f"{runs[len(sinks)].shown}: cannot write: {describe(exc)}") from None
     sim = Simulation(plans)
+    steps = iter(sim)
     start = time.perf_counter()
     try:
         # The writers take a chunk on a second thread while the simulation steps the next one; at most
         # one chunk is being written at a time, so memory stays flat and errors surface a chunk later.
         with ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write") as writer:
             writing: Future | None = None
-            for chunks in sim:
+            for chunks in steps:
                 if writing is not None:
                     writing.result()
                 writing = writer.submit(_write, sinks, chunks)
                 if on_chunk is not None:
                     on_chunk(len(chunks[0]))
-                if flag["hit"]:
+                if stop.hit:
                     break
+            if stop.hit and sim.steps_done == plans[0].n_steps:
+                for _ in steps:  # every step ran: let the loop end, so that the runs are complete
+                    pass
             if writing is not None:
                 writing.result()
+        wall = time.perf_counter() - start
+        finals = sim.final or [None] * len(plans)
+        results = []
+        for p, r, run_sinks, s, final in zip(plans, runs, sinks, summaries, finals, strict=True):
+            s.wall_time_s = wall / len(plans)
+            for sink in run_sinks[1:]:
+                sink.close(final)
+            write_scenario(p, r.tmp / "scenario.yaml")
+            s.close(final)
+            results.append(RunResult(p, r.shown, s.result(final), final is None))
     except OSError as exc:
         _abort(sinks)
-        raise RunError(f"{out_dirs[0]}: write failed: {exc.strerror or exc}") from None
+        raise RunError(f"{runs[0].shown}: write failed: {describe(exc)}") from None
     except BaseException:
         _abort(sinks)
         raise
-    wall = time.perf_counter() - start
-    finals = sim.final or [None] * len(plans)
-    results = []
-    for p, d, run_sinks, s, final in zip(plans, out_dirs, sinks, summaries, finals, strict=True):
-        s.wall_time_s = wall / len(plans)
-        for sink in run_sinks[1:]:
-            sink.close(final)
-        write_scenario(p, d / "scenario.yaml")
-        s.close(final)
-        results.append(RunResult(p, d, s.result(final), final is None))
+    for r in runs:
+        r.commit()
     return results
 
 
@@ -187,9 +169,11 @@ def _write(sinks: list[list], chunks: list[Chunk]) -> None:
 
 
 def _abort(sinks: list[list]) -> None:
+    """Close every writer's file; their temp folder is removed after (urvel.folders)."""
     for run_sinks in sinks:
         for sink in run_sinks:
-            sink.abort()
+            with suppress(Exception):  # a second error (the same full disk) must not hide the first
+                sink.abort()
 
 
 def write_scenario(plan: Plan, path: Path) -> None:

@@ -6,20 +6,14 @@ rebuilt from a deep copy of that mapping and validated like a scenario file, so 
 as ``error: <file>: <key>: <what>`` before anything runs.
 
 Variants that share a robot and a step count step together as one batch (urvel.simulate); with
-``jobs > 1`` the batches are split across processes, one batch per worker. Either way a variant gives the
-same bits as the same scenario run alone.
+``jobs > 1`` the batches are split across processes (urvel.pool). Either way a variant gives the same
+bits as the same scenario run alone. urvel.sweeprun runs a sweep into its folder.
 """
 
 from __future__ import annotations
 
 import copy
 import itertools
-import multiprocessing as mp
-import os
-import queue as queue_lib
-import shutil
-from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,9 +22,11 @@ import numpy as np
 import yaml
 
 from urvel.plan import Plan, build_plan
-from urvel.runner import Outputs, RunError, run_plans
+from urvel.pool import shares
 from urvel.scenario import ScenarioError, apply_overrides, parse_value, read_yaml, set_path, validate
-from urvel.simulate import group
+from urvel.sweeprun import run_sweep
+
+__all__ = ["Axis", "Sweep", "Variant", "expand", "make_axis", "plan_sweep", "run_sweep", "shares"]
 
 DEFAULT_LAMBDAS = (0.0, 0.01, 0.05, 0.1, 0.2)
 DEFAULT_WEIGHTS = ("1:0.1", "1:0.5", "1:1", "1:2")
@@ -255,169 +251,3 @@ def expand(data: dict, axes: list[Axis], file: str, base_dir: Path) -> list[Vari
             raise ScenarioError(exc.file, exc.key, f"{exc.what} (sweep variant {label})") from None
         out.append(Variant(label, labels, variant, plan))
     return out
-
-
-# --- running -------------------------------------------------------------------------------------------
-
-
-def remove_stale(out_dir: Path, keep: set[str]) -> list[str]:
-    """Delete variant folders (``axis=value`` with a summary.json) left by an earlier sweep into out_dir."""
-    removed = []
-    if out_dir.is_dir():
-        for d in sorted(out_dir.iterdir()):
-            if d.is_dir() and "=" in d.name and d.name not in keep and (d / "summary.json").is_file():
-                shutil.rmtree(d)
-                removed.append(d.name)
-    return removed
-
-
-def shares(plans: list[Plan], jobs: int) -> list[list[int]]:
-    """Split the plans across ``jobs`` workers: each compatible group is cut into near-equal slices."""
-    out: list[list[int]] = [[] for _ in range(jobs)]
-    for idx in group(plans):
-        for w, part in enumerate(np.array_split(np.asarray(idx), min(jobs, len(idx)))):
-            out[w].extend(int(i) for i in part)
-    return [s for s in out if s]
-
-
-def _run_share(
-    plans: list[Plan], out_dirs: list[Path], outputs: Outputs, advance: Callable[[float], None]
-) -> bool:
-    """Run plans batch by batch; ``advance`` gets progress in variants. Returns True if interrupted."""
-    for idx in group(plans):
-        batch = [plans[i] for i in idx]
-        n_steps = batch[0].n_steps
-
-        def on_chunk(n: int, size: int = len(batch), n_steps: int = n_steps) -> None:
-            advance(n * size / n_steps)
-
-        results = run_plans(batch, [out_dirs[i] for i in idx], outputs, on_chunk=on_chunk)
-        if len(results) < len(batch) or any(r.interrupted for r in results):
-            return True
-    return False
-
-
-def _worker(file: str, base_dir: Path, items: list[tuple[dict, Path]], outputs: Outputs, q: Any) -> None:
-    """A worker process: rebuild its plans from the validated mappings and run them as one batch."""
-    try:
-        plans = [build_plan(validate(data, file), file, base_dir) for data, _ in items]
-        interrupted = _run_share(plans, [d for _, d in items], outputs, lambda x: q.put(("progress", x)))
-        q.put(("done", interrupted))
-    except RunError as exc:
-        q.put(("error", str(exc)))
-    except BaseException as exc:  # report it to the parent instead of dying silently
-        q.put(("error", f"{type(exc).__name__}: {exc}"))
-
-
-def run_sweep(
-    sweep: Sweep,
-    out_dir: Path,
-    outputs: Outputs = Outputs(mcap=False, rrd=False),
-    jobs: int | None = None,
-    progress: bool = True,
-) -> bool:
-    """Run every variant into ``out_dir/<label>/``; returns True if interrupted (Ctrl-C)."""
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-    variants = sweep.variants
-    out_dirs = [out_dir / v.label for v in variants]
-    removed = remove_stale(out_dir, {v.label for v in variants})
-    console = Console(stderr=True)
-    if removed and progress:
-        console.print(f"removed {len(removed)} variant folder(s) of an earlier sweep: {', '.join(removed)}")
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(variants)))
-    plans = [v.plan for v in variants]
-    parts = shares(plans, jobs)
-    bar = Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed:.1f}/{task.total:.0f} variants"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        disable=not progress,
-    )
-    desc = f"sweep {sweep.kind} ({len(parts)} process{'es' if len(parts) > 1 else ''})"
-    if len(parts) == 1:
-        with bar:
-            task = bar.add_task(desc, total=len(variants))
-            return _run_share(plans, out_dirs, outputs, lambda x: bar.advance(task, x))
-    return _run_parallel(sweep, parts, out_dirs, outputs, bar, desc)
-
-
-# One BLAS thread per worker: OpenBLAS's own threads spin while they wait, and two workers with two
-# threads each on two cores ran 1.6× slower per step than one worker alone (measured).
-_SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-
-@contextmanager
-def _environment(values: dict[str, str]):
-    saved = {k: os.environ.get(k) for k in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
-def _run_parallel(sweep: Sweep, parts, out_dirs, outputs, bar, desc) -> bool:
-    # spawn, not fork: a fresh interpreter reads the thread settings above when it loads numpy
-    ctx = mp.get_context("spawn")
-    q = ctx.Queue()
-    workers = [
-        ctx.Process(
-            target=_worker,
-            args=(
-                sweep.file,
-                sweep.base_dir,
-                [(sweep.variants[i].data, out_dirs[i]) for i in part],
-                outputs,
-                q,
-            ),
-            daemon=True,
-        )
-        for part in parts
-    ]
-    with _environment(_SINGLE_THREADED):
-        for w in workers:
-            w.start()
-    errors, interrupted, finished = [], False, 0
-    try:
-        with bar:
-            task = bar.add_task(desc, total=len(sweep.variants))
-            while finished < len(workers):
-                try:
-                    kind, payload = q.get(timeout=0.2)
-                except queue_lib.Empty:
-                    if not any(w.is_alive() for w in workers) and q.empty():
-                        errors.append(
-                            "a sweep worker process died (a script that calls run_sweep must guard its "
-                            "entry point with `if __name__ == '__main__':`)"
-                        )
-                        break
-                    continue
-                if kind == "progress":
-                    bar.advance(task, payload)
-                    continue
-                finished += 1
-                if kind == "error":
-                    errors.append(payload)
-                else:
-                    interrupted |= payload
-    except KeyboardInterrupt:  # the workers got SIGINT too: they finish their chunk and close their files
-        interrupted = True
-    while any(w.is_alive() for w in workers):  # keep the queue drained so no worker blocks on exit
-        try:
-            q.get(timeout=0.1)
-        except queue_lib.Empty:
-            pass
-    for w in workers:
-        w.join()
-    if errors:
-        raise RunError(errors[0])
-    return interrupted

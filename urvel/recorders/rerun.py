@@ -33,6 +33,7 @@ import rerun.blueprint as rrb
 from urvel.plan import Plan
 from urvel.recorders.base import commit, discard, temp_path
 from urvel.recorders.links import LinkTree, Visual, parse_urdf, quat_xyzw_from_matrix
+from urvel.recorders.pipe import PipedFile
 from urvel.robots import package_share_dir
 from urvel.scenario import dump
 from urvel.streams import Chunk, Final, concat
@@ -148,7 +149,8 @@ class RerunRecorder:
         self._pending: list[Chunk] = []  # chunks not yet sent (see write)
         self._pending_steps = 0
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(plan))
-        self.rec.save(self.tmp, default_blueprint=blueprint(plan, self.tree))
+        self._pipe = PipedFile(self.tmp)  # the SDK writes through it: see urvel/recorders/pipe.py
+        self.rec.save(self._pipe.fifo, default_blueprint=blueprint(plan, self.tree))
         self.rec.send_recording_name(plan.scenario.name)
         self._log_scene()
         colors = series_colors(self.joint_names)
@@ -272,6 +274,7 @@ class RerunRecorder:
         """Buffer chunks up to SEND_STEPS samples, then send them: each send_columns call costs about
         0.3 ms whatever its length, and a write sends some 20 of them (5 µs a step at 1000-step chunks,
         under 1 µs at 5000, measured)."""
+        self._pipe.check()  # a failed write (full disk) stops the run now, not at close
         self._pending.append(c)
         self._pending_steps += len(c)
         if self._pending_steps >= SEND_STEPS:
@@ -331,10 +334,12 @@ class RerunRecorder:
         self._send_pending()
         self.rec.flush()
         self.rec.disconnect()
+        self._pipe.close()  # raises the OSError of a failed write (a full disk)
         commit(self.tmp, self.path)
 
     def abort(self) -> None:
         self.rec.disconnect()
+        self._pipe.abort()
         discard(self.tmp)
 
 
