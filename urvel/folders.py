@@ -113,6 +113,10 @@ class FolderLock:
             except BlockingIOError:
                 os.close(fd)
                 return False
+            except OSError as exc:  # a file system without flock (some network mounts): run unlocked
+                if exc.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+                    os.close(fd)
+                    raise
             try:
                 same = os.path.samestat(os.fstat(fd), os.stat(self.path))
             except FileNotFoundError:
@@ -231,7 +235,11 @@ def swap_in(tmp: Path, folder: Path) -> None:
     else:  # two renames: a kill between them is undone by remove_leftovers (the old run goes back)
         old = hidden(folder, f"old-{os.getpid()}")
         os.rename(folder, old)
-        os.rename(tmp, folder)
+        try:
+            os.rename(tmp, folder)
+        except OSError:
+            os.rename(old, folder)
+            raise
         shutil.rmtree(old, ignore_errors=True)
 
 
