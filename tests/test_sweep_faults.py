@@ -8,7 +8,7 @@ import pytest
 from helpers import invoke, urvel
 from processes import alive, children, hidden_entries, wait_for
 
-from urvel.report import load_study
+from urvel.analysis.study import load_study
 from urvel.sweep import plan_sweep, run_sweep
 
 TINY = """
