@@ -94,7 +94,9 @@ BAD = {
 
 
 def _bad_scenario(extra: str) -> str:
-    return f"name: bad\ntargets: {{t1: {{joints: [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]}}}}\n{extra}\n"
+    # `extra` may bring its own targets: a second targets: key would be refused as a duplicate
+    targets = "" if extra.startswith("targets:") else "targets: {t1: {joints: [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]}}\n"
+    return f"name: bad\n{targets}{extra}\n"
 
 
 @pytest.mark.parametrize("kind", list(BAD))
@@ -115,7 +117,7 @@ def test_missing_file_and_bad_override(tmp_path):
     assert (result.exit_code, result.stderr) == (2, "error: nope.yaml: file not found\n")
     write(tmp_path, GOOD)
     result = invoke("run", "s.yaml", "--set", "controller.lamda=1", cwd=tmp_path)
-    assert (result.exit_code, result.stderr) == (2, "error: s.yaml: controller.lamda: unknown key\n")
+    assert (result.exit_code, result.stderr) == (2, "error: s.yaml: --set controller.lamda: unknown key\n")
     result = invoke("run", "s.yaml", "--set", "controller", cwd=tmp_path)
     assert (result.exit_code, result.stderr) == (
         2,

@@ -1,7 +1,9 @@
 """A small safe parser for angle expressions: ``pi/2``, ``-pi/3``, ``2*pi/3``, ``90deg``, ``1e-3``.
 
 It walks Python's expression grammar (``ast``) and accepts only numbers, ``pi``, the four arithmetic
-operators, unary signs and parentheses. Nothing is evaluated by ``eval``.
+operators, unary signs and parentheses. Nothing is evaluated by ``eval``. An expression is at most
+MAX_CHARS characters, MAX_NODES syntax nodes and MAX_DEPTH levels deep, so neither parsing nor the
+walk can exhaust memory or the recursion limit, and its value must be finite.
 """
 
 from __future__ import annotations
@@ -14,6 +16,9 @@ import re
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 _DEG = re.compile(r"^(?P<expr>.+?)\s*deg$")
+MAX_CHARS = 200
+MAX_NODES = 100
+MAX_DEPTH = 20
 
 
 class AngleError(ValueError):
@@ -39,14 +44,38 @@ def _value(node: ast.AST, text: str) -> float:
     raise AngleError(f"cannot parse angle {text!r} (use numbers, pi, + - * / and an optional 'deg' suffix)")
 
 
+def _check_size(tree: ast.AST, value: str) -> None:
+    count, stack = 0, [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > MAX_NODES or depth > MAX_DEPTH:
+            raise AngleError(
+                f"angle expression {value!r} is too complex (at most {MAX_NODES} terms, {MAX_DEPTH} levels)"
+            )
+        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+
+
+def _finite(number: int | float, value: object) -> float:
+    try:
+        result = float(number)
+    except OverflowError:
+        result = math.inf
+    if not math.isfinite(result):
+        raise AngleError(f"angle {value!r} is not finite")
+    return result
+
+
 def parse_number(value: object) -> float:
-    """A number, or a safe expression string such as ``pi/2``; ``deg`` suffix converts degrees to rad."""
+    """A finite number, or a safe expression string such as ``pi/2``; a ``deg`` suffix converts degrees to rad."""
     if isinstance(value, bool):
         raise AngleError(f"expected a number, got {value!r}")
     if isinstance(value, int | float):
-        return float(value)
+        return _finite(value, value)
     if not isinstance(value, str):
-        raise AngleError(f"expected a number or an angle expression, got {value!r}")
+        raise AngleError(f"expected a number or an angle expression, got {str(value)[:MAX_CHARS]!r}")
+    if len(value) > MAX_CHARS:
+        raise AngleError(f"angle expression of {len(value)} characters (at most {MAX_CHARS})")
     text = value.strip()
     scale = 1.0
     match = _DEG.match(text)
@@ -54,9 +83,7 @@ def parse_number(value: object) -> float:
         text, scale = match["expr"], math.pi / 180.0
     try:
         tree = ast.parse(text, mode="eval")
-    except SyntaxError:
+    except (SyntaxError, ValueError):  # ValueError: a NUL character
         raise AngleError(f"cannot parse angle {value!r}") from None
-    result = _value(tree.body, value) * scale
-    if not math.isfinite(result):
-        raise AngleError(f"angle {value!r} is not finite")
-    return result
+    _check_size(tree, value)
+    return _finite(_value(tree.body, value) * scale, value)

@@ -14,10 +14,51 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from typer.core import TyperGroup
 
 from urvel.runner import RunError
 
+
+def _one_line(exc: Exception) -> str:
+    """A usage error as ``--jobs: what``: the option (or argument) it is about, then the problem."""
+    param = getattr(exc, "param", None)
+    what = getattr(exc, "message", "") or str(exc)
+    if param is not None and type(exc).__name__ == "MissingParameter":
+        what = f"missing {param.param_type_name}"
+    if param is not None:
+        name = param.opts[0] if getattr(param, "opts", None) else param.human_readable_name
+        return f"{name}: {what}"
+    name = getattr(exc, "option_name", None)
+    if name:
+        what = what.removeprefix(f"No such option: {name}").strip() or "no such option"
+        return f"{name}: {what}"
+    return what
+
+
+class _OneLineErrors(TyperGroup):
+    """typer's usage errors (a bad option value, an unknown option) as one ``error:`` line, exit 2."""
+
+    def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:
+        # typer ≥ 0.20 vendors click: find its exception base through a public class
+        click_exception = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except click_exception as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":  # `urvel` alone: the help, as before
+                exc.show()
+            else:
+                typer.echo(f"error: {' '.join(_one_line(exc).split())}", err=True)
+            code = exc.exit_code
+        except typer.Abort:
+            typer.echo("error: aborted", err=True)
+            code = 1
+        if not standalone_mode:
+            return code
+        sys.exit(code if isinstance(code, int) else 0)
+
+
 app = typer.Typer(
+    cls=_OneLineErrors,
     add_completion=False,
     no_args_is_help=True,
     help="Task-space velocity control of Universal Robots arms: run scenarios, sweep λ and weights, "
@@ -31,13 +72,20 @@ ScenarioArg = Annotated[
 SetOpt = Annotated[list[str] | None, typer.Option("--set", help="Override a key: path=value (repeatable).")]
 
 
+def _folder(text: str) -> Path:
+    # Path("") is Path("."): an empty --out would write into the working directory
+    if not text.strip():
+        raise typer.BadParameter("must not be empty")
+    return Path(text)
+
+
 def default_scenario() -> Path:
     """The exercise scenario shipped inside the package (configs/exercise_5_4.yaml is the same file)."""
     return Path(str(resources.files("urvel") / "data" / "exercise_5_4.yaml"))
 
 
 def fail(message: str, code: int) -> typer.Exit:
-    typer.echo(f"error: {message}", err=True)
+    typer.echo(f"error: {' '.join(message.splitlines())}", err=True)  # one line, whatever the message
     return typer.Exit(code)
 
 
@@ -60,18 +108,24 @@ def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 def load_plan(scenario: Path | None, overrides: list[str] | None):
     from urvel import scenario as sc
+    from urvel.badinput import blame_override
     from urvel.plan import build_plan
 
     path = scenario or default_scenario()
     model, _ = sc.load(path, overrides or [])
-    return build_plan(model, str(path), path.parent)
+    try:
+        return build_plan(model, str(path), path.parent)
+    except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
+        raise blame_override(exc, sc.override_paths(overrides or [])) from None
 
 
 @app.command()
 @guarded
 def run(
     scenario: ScenarioArg = None,
-    out: Annotated[Path | None, typer.Option(help="Run folder; default recordings/<name>/.")] = None,
+    out: Annotated[
+        Path | None, typer.Option(parser=_folder, help="Run folder; default recordings/<name>/.")
+    ] = None,
     set_: SetOpt = None,
     mcap: Annotated[bool, typer.Option("--mcap/--no-mcap", help="Write run.mcap (ROS 2).")] = True,
     rrd: Annotated[bool, typer.Option("--rrd/--no-rrd", help="Write run.rrd (Rerun).")] = True,
@@ -146,7 +200,8 @@ def sweep(
         bool, typer.Option("--record/--no-record", help="Write each variant's MCAP and .rrd.")
     ] = True,
     out: Annotated[
-        Path | None, typer.Option(help="Sweep folder; default recordings/<name>-sweep-<axis>/.")
+        Path | None,
+        typer.Option(parser=_folder, help="Sweep folder; default recordings/<name>-sweep-<axis>/."),
     ] = None,
     set_: SetOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table.")] = False,

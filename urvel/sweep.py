@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from urvel.badinput import nonfinite
 from urvel.plan import Plan, build_plan
 from urvel.runner import Outputs, RunError, run_plans
 from urvel.scenario import ScenarioError, apply_overrides, parse_value, read_yaml, set_path, validate
@@ -166,6 +167,8 @@ def make_axis(name: str, raw_values: list[Any], file: str, key: str, from_text: 
                     item = parse_value(item)
                 except yaml.YAMLError:
                     raise ScenarioError(file, key, f"cannot read value {item!r}") from None
+            if nonfinite(item) is not None:
+                raise ScenarioError(file, key, f"sweep values must be finite, got {item!r}")
             if name == "lambda" and not _is_number(item):
                 raise ScenarioError(file, key, f"expected numbers for lambda, got {item!r}")
             if isinstance(item, list) or item is None:

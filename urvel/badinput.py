@@ -1,0 +1,103 @@
+"""Bad input: the error that names a file and a key path, and how each kind of failure gets its key.
+
+Every refusal of a scenario, an override or a sweep value ends as a ScenarioError: one line on stderr,
+exit code 2. The key path is the one the user wrote (``targets.t1.joints.0``), never pydantic's internal
+names for union members, and a value given by ``--set`` is blamed on ``--set``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any
+
+from pydantic import ValidationError
+
+# The tags of the scenario's discriminated unions (urvel.fields): pydantic puts them in an error's
+# location. The brackets keep them apart from any key a user can write.
+UNION_TAGS = {
+    "<joints>",
+    "<pose>",
+    "<matrix>",
+    "<constant>",
+    "<adaptive>",
+    "<diagonal>",
+    "<3x3>",
+    "<one>",
+    "<each>",
+    "<name>",
+}
+
+
+class ScenarioError(ValueError):
+    """Bad input: a file, a key path inside it, and what is wrong. Printed as one line, exit code 2."""
+
+    def __init__(self, file: str, key: str, what: str):
+        super().__init__(f"{file}: {key}: {what}" if key else f"{file}: {what}")
+        self.file, self.key, self.what = file, key, what
+
+
+class Located(ValueError):
+    """A model-level error that knows its key path (pydantic would report it at the model's root)."""
+
+    def __init__(self, loc: tuple[str | int, ...], what: str):
+        super().__init__(what)
+        self.loc, self.what = loc, what
+
+
+def key_path(loc: tuple[str | int, ...], tags: bool = True) -> str:
+    """``targets.t1.joints.0`` from a pydantic location, without the union tags."""
+    return ".".join(str(p) for p in loc if not (tags and isinstance(p, str) and p in UNION_TAGS))
+
+
+def first_error(exc: ValidationError) -> tuple[str, str]:
+    """(key path, message) of the first error pydantic reports."""
+    err = exc.errors()[0]
+    ctx_error = (err.get("ctx") or {}).get("error")
+    if isinstance(ctx_error, Located):
+        return key_path(ctx_error.loc, tags=False), ctx_error.what
+    msg = err["msg"]
+    for prefix in ("Value error, ", "Assertion failed, "):
+        msg = msg.removeprefix(prefix)
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key"
+    return key_path(tuple(err["loc"])), msg
+
+
+def nonfinite(data: Any) -> tuple[str, str] | None:
+    """(key path, what) of the first number in a raw mapping that is not a finite float, else None.
+
+    It walks everything, unknown keys and the sweep: section too, so NaN and inf never reach a model,
+    a loop or a file, whatever field they sit in.
+    """
+    stack: list[tuple[str, Any]] = [("", data)]
+    while stack:
+        path, value = stack.pop()
+        if isinstance(value, float) and not math.isfinite(value):
+            return path, f"must be a finite number, got {value}"
+        if isinstance(value, int) and not isinstance(value, bool) and abs(value) > sys.float_info.max:
+            return path, "must be a finite number, got an integer beyond the float range"
+        if isinstance(value, dict):
+            items = list(value.items())
+        elif isinstance(value, list | tuple):
+            items = list(enumerate(value))
+        else:
+            continue
+        stack.extend((f"{path}.{k}" if path else str(k), v) for k, v in reversed(items))
+    return None
+
+
+def _parts(path: str) -> list[str]:
+    return path.split(".")
+
+
+def blame_override(exc: ScenarioError, paths: list[str]) -> ScenarioError:
+    """The same error blamed on ``--set <path>`` when its key is inside, or contains, an overridden path."""
+    key = exc.key
+    if not key or key.startswith(("--", "line ", "character ")):
+        return exc
+    for path in reversed(paths):  # the last override of a key is the one that counts
+        a, b = _parts(key), _parts(path)
+        if a[: len(b)] == b or b[: len(a)] == a:
+            return ScenarioError(exc.file, f"--set {key if len(a) >= len(b) else path}", exc.what)
+    return exc

@@ -1,0 +1,156 @@
+"""The scenario's value types: strict finite numbers with physical bounds, angles, weights and names.
+
+Every number is a real number of its own type: ``true`` is not 1, ``"0.5"`` is not 0.5, and NaN or inf
+is never one (urvel.badinput refuses them anywhere in a file before these types see it). Each quantity
+has an upper bound far beyond any UR arm, so a typo such as ``1e300`` is refused instead of turning into
+inf inside the loop. Unions choose their member by the value's shape, so an error names the form the
+user meant.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import AfterValidator, BeforeValidator, Discriminator, Field, Strict, Tag
+
+from urvel.angles import AngleError, parse_number
+
+MAX_ANGLE_RAD = 100.0  # about 16 turns; UR joints span ±2π
+MAX_POSITION_M = 10.0  # the largest UR (UR20/UR30) reaches 1.75 m
+MAX_LAMBDA = 10.0  # damping λ and λ_max; useful values are 0.01 to 0.2
+MAX_SIGMA = 10.0  # the σ threshold of adaptive damping; σ of a UR Jacobian is at most about 2
+MAX_WEIGHT_PER_S = 1000.0  # every entry of K_position, K_orientation [1/s]
+MAX_GAIN_PER_S = 1000.0  # reset gain
+MAX_JOINT_SPEED_RAD_S = 100.0  # UR joints manage about π rad/s
+MAX_TOLERANCE_M = 10.0
+MAX_TOLERANCE_RAD = math.pi  # an orientation error is at most π
+MAX_MAGNITUDE = 1.0e6  # any other number: quaternion, axis and matrix entries
+MAX_STEPS = 100_000_000  # duration / dt: about 40 minutes of stepping alone
+MAX_NAME_CHARS = 100
+
+SAFE_NAME = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_.-]{{0,{MAX_NAME_CHARS - 1}}}")
+FRAME_NAME = re.compile(rf"[A-Za-z_][A-Za-z0-9_]{{0,{MAX_NAME_CHARS - 1}}}")
+
+
+def real(ge: float | None = None, le: float | None = None, gt: float | None = None) -> Any:
+    """A strict finite float (an int is accepted, a bool or a string is not) within the given bounds."""
+    return Annotated[float, Strict(), Field(ge=ge, le=le, gt=gt)]
+
+
+Real = real(-MAX_MAGNITUDE, MAX_MAGNITUDE)
+Positive = real(gt=0.0)  # [s]; bounded by the step count (urvel.scenario.Simulation)
+Lambda = real(0.0, MAX_LAMBDA)
+PositionCoordinate = real(-MAX_POSITION_M, MAX_POSITION_M)
+LambdaMax = real(le=MAX_LAMBDA, gt=0.0)
+SigmaThreshold = real(le=MAX_SIGMA, gt=0.0)
+Gain = real(le=MAX_GAIN_PER_S, gt=0.0)  # [1/s]
+Time = real(ge=0.0)  # [s]
+ToleranceM = real(le=MAX_TOLERANCE_M, gt=0.0)
+ToleranceRad = real(le=MAX_TOLERANCE_RAD, gt=0.0)
+JointSpeed = real(le=MAX_JOINT_SPEED_RAD_S, gt=0.0)
+
+
+def _angle(value: object) -> float:
+    try:
+        return parse_number(value)
+    except AngleError as exc:
+        raise ValueError(str(exc)) from None
+
+
+Angle = Annotated[float, BeforeValidator(_angle), Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD)]
+Vec3 = Annotated[list[Real], Field(min_length=3, max_length=3)]
+Vec4 = Annotated[list[Real], Field(min_length=4, max_length=4)]
+Mat3 = Annotated[list[Vec3], Field(min_length=3, max_length=3)]
+Mat4 = Annotated[list[Vec4], Field(min_length=4, max_length=4)]
+Position = Annotated[list[PositionCoordinate], Field(min_length=3, max_length=3)]
+Joints = Annotated[list[Angle], Field(min_length=1)]
+AngleVec3 = Annotated[list[Angle], Field(min_length=3, max_length=3)]
+
+
+def by_shape(**tags: str) -> Any:
+    """A discriminator that picks a union member by the value's Python type: list, dict, str or number."""
+    message = tags.pop("message")
+
+    def pick(value: Any) -> str | None:
+        if isinstance(value, list) and "nested" in tags and value and isinstance(value[0], list):
+            return tags["nested"]
+        if isinstance(value, bool):
+            return None
+        for kind, types in (("list", list), ("dict", dict), ("str", str), ("number", int | float)):
+            if kind in tags and isinstance(value, types):
+                return tags[kind]
+        return None
+
+    return Discriminator(pick, custom_error_type="wrong_form", custom_error_message=message)
+
+
+# --- weights -------------------------------------------------------------------------------------------
+
+WeightEntry = real(-MAX_WEIGHT_PER_S, MAX_WEIGHT_PER_S)
+_Diagonal = Annotated[list[WeightEntry], Field(min_length=3, max_length=3)]
+_Square = Annotated[list[_Diagonal], Field(min_length=3, max_length=3)]
+
+
+def _check_weight(w: list) -> list:
+    """A diagonal ≥ 0 and not all zero, or a symmetric positive semi-definite 3x3 matrix, not zero."""
+    K = np.asarray(w, dtype=float)
+    if K.ndim == 1:
+        if np.any(K < 0) or not np.any(K):
+            raise ValueError(f"a diagonal weight needs every entry ≥ 0 and not all zero, got {w}")
+        return w
+    if not np.any(K):
+        raise ValueError("a weight matrix must not be zero")
+    tol = 1e-9 * np.abs(K).max()
+    if np.abs(K - K.T).max() > tol:
+        raise ValueError(f"a weight matrix must be symmetric, got {w}")
+    smallest = float(np.linalg.eigvalsh(K).min())
+    if smallest < -tol:
+        raise ValueError(
+            f"a weight matrix must be positive semi-definite (smallest eigenvalue {smallest:.6g})"
+        )
+    return w
+
+
+Weight = Annotated[
+    Annotated[_Diagonal, Tag("<diagonal>")] | Annotated[_Square, Tag("<3x3>")],
+    by_shape(list="<diagonal>", nested="<3x3>", message="expected a diagonal [a, b, c] or a 3x3 matrix"),
+    AfterValidator(_check_weight),
+]
+
+
+def weight_matrix(w: list) -> np.ndarray:
+    a = np.asarray(w, dtype=float)
+    return np.diag(a) if a.ndim == 1 else a
+
+
+# --- per-joint values and configurations ---------------------------------------------------------------
+
+JointSpeedLimit = Annotated[
+    Annotated[JointSpeed, Tag("<one>")] | Annotated[list[JointSpeed], Tag("<each>")],
+    by_shape(number="<one>", list="<each>", message="expected a speed [rad/s] or one per joint"),
+]
+Configuration = Annotated[
+    Annotated[Joints, Tag("<joints>")] | Annotated[str, Tag("<name>")],
+    by_shape(
+        list="<joints>", str="<name>", message="expected joint angles [rad] or the name of a configuration"
+    ),
+]
+
+
+def check_name(name: str) -> str:
+    if not SAFE_NAME.fullmatch(name):
+        raise ValueError(
+            f"name must start with a letter or digit, hold only letters, digits, '_', '-' and '.', and be "
+            f"at most {MAX_NAME_CHARS} characters (it names a folder)"
+        )
+    return name
+
+
+def check_frame_name(name: str) -> str | None:
+    """None if ``name`` may name a target frame, else what is wrong."""
+    if FRAME_NAME.fullmatch(name):
+        return None
+    return f"frame name {name[:MAX_NAME_CHARS]!r} must be an identifier (letters, digits, '_'; at most {MAX_NAME_CHARS})"

@@ -1,0 +1,113 @@
+"""The goal poses of a scenario (SPEC §4): a joint configuration, a position with a rotation, or a 4x4.
+
+A target's form is chosen by its keys, so an error names the form the user meant. Rotations are checked
+here: a quaternion must be unit and a matrix orthonormal with det +1, to 1e-6.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
+
+from urvel.fields import MAX_POSITION_M, Angle, AngleVec3, Joints, Mat3, Mat4, Position, Vec3, Vec4
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
+
+
+def _check_rotation_matrix(m: list[list[float]]) -> list[list[float]]:
+    R = np.asarray(m, dtype=float)
+    if np.abs(R @ R.T - np.eye(3)).max() > 1e-6 or abs(np.linalg.det(R) - 1.0) > 1e-6:
+        raise ValueError("not a rotation matrix (must be orthonormal with det +1, to 1e-6)")
+    return m
+
+
+class AxisAngle(Strict):
+    axis: Vec3
+    angle: Angle
+
+    @field_validator("axis")
+    @classmethod
+    def _nonzero(cls, axis: list[float]) -> list[float]:
+        if np.linalg.norm(axis) < 1e-9:
+            raise ValueError("axis must be non-zero")
+        return axis
+
+
+SequenceStep = Annotated[tuple[Literal["x", "y", "z"], Angle], Field()]
+
+
+class Rotation(Strict):
+    """Exactly one of the rotation forms of SPEC §4."""
+
+    rpy: AngleVec3 | None = None
+    quaternion: Vec4 | None = None  # [w, x, y, z]
+    axis_angle: AxisAngle | None = None
+    matrix: Mat3 | None = None
+    sequence: list[SequenceStep] | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Rotation:
+        given = [
+            k
+            for k in ("rpy", "quaternion", "axis_angle", "matrix", "sequence")
+            if getattr(self, k) is not None
+        ]
+        if len(given) != 1:
+            raise ValueError(
+                f"give exactly one of rpy, quaternion, axis_angle, matrix, sequence (got {given or 'none'})"
+            )
+        if self.quaternion is not None and abs(np.linalg.norm(self.quaternion) - 1.0) > 1e-6:
+            raise ValueError(f"quaternion must be unit to 1e-6 (norm {np.linalg.norm(self.quaternion):.9g})")
+        if self.matrix is not None:
+            _check_rotation_matrix(self.matrix)
+        return self
+
+
+class JointsTarget(Strict):
+    joints: Joints  # [rad]: the goal is the forward kinematics of this configuration
+
+
+class PoseTarget(Strict):
+    position: Position = Field(description="[m], tool0 origin in base_link; each coordinate within ±10 m")
+    rotation: Rotation
+
+
+class MatrixTarget(Strict):
+    matrix: Mat4 = Field(description="4x4 pose; its translation within ±10 m")
+
+    @field_validator("matrix")
+    @classmethod
+    def _homogeneous(cls, m: list[list[float]]) -> list[list[float]]:
+        if m[3] != [0, 0, 0, 1]:
+            raise ValueError("the last row of a 4x4 pose must be 0 0 0 1")
+        _check_rotation_matrix([row[:3] for row in m[:3]])
+        if max(abs(row[3]) for row in m[:3]) > MAX_POSITION_M:
+            raise ValueError("the translation of a 4x4 pose must be within ±10 m")
+        return m
+
+
+_FORM_TAGS = {"joints": "<joints>", "matrix": "<matrix>"}
+_CLASS_TAGS = {"JointsTarget": "<joints>", "PoseTarget": "<pose>", "MatrixTarget": "<matrix>"}
+
+
+def _target_form(data: Any) -> str | None:
+    if isinstance(data, dict):
+        return next((tag for key, tag in _FORM_TAGS.items() if key in data), "<pose>")
+    return _CLASS_TAGS.get(type(data).__name__)
+
+
+# The form is chosen by its keys, so an error names the form the user meant.
+Target = Annotated[
+    Annotated[JointsTarget, Tag("<joints>")]
+    | Annotated[PoseTarget, Tag("<pose>")]
+    | Annotated[MatrixTarget, Tag("<matrix>")],
+    Discriminator(
+        _target_form,
+        custom_error_type="wrong_form",
+        custom_error_message="a target is {joints: [...]}, {position: [...], rotation: {...}} or {matrix: [...]}",
+    ),
+]
