@@ -8,13 +8,14 @@ names for union members, and a value given by ``--set`` is blamed on ``--set``.
 from __future__ import annotations
 
 import math
+import re
 import sys
 from typing import Any
 
 from pydantic import ValidationError
 
-# The tags of the scenario's discriminated unions (urvel.fields): pydantic puts them in an error's
-# location. The brackets keep them apart from any key a user can write.
+# The tags of the scenario's discriminated unions (urvel.fields, urvel.targets): pydantic puts them in an
+# error's location.
 UNION_TAGS = {
     "<joints>",
     "<pose>",
@@ -45,23 +46,38 @@ class Located(ValueError):
         self.loc, self.what = loc, what
 
 
-def key_path(loc: tuple[str | int, ...], tags: bool = True) -> str:
-    """``targets.t1.joints.0`` from a pydantic location, without the union tags."""
-    return ".".join(str(p) for p in loc if not (tags and isinstance(p, str) and p in UNION_TAGS))
+def key_path(loc: tuple[str | int, ...], data: Any) -> str:
+    """``targets.t1.joints.0`` from a pydantic location, without the union tags.
+
+    A tag is dropped only where the input has no such key, so a user's own key is never mistaken for one.
+    """
+    parts, node = [], data
+    for p in loc:
+        if isinstance(node, dict) and p in node:
+            node = node[p]
+        elif isinstance(node, list) and isinstance(p, int) and 0 <= p < len(node):
+            node = node[p]
+        elif isinstance(p, str) and p in UNION_TAGS:
+            continue
+        else:
+            node = None
+        parts.append(str(p))
+    return ".".join(parts)
 
 
-def first_error(exc: ValidationError) -> tuple[str, str]:
-    """(key path, message) of the first error pydantic reports."""
+def first_error(exc: ValidationError, data: Any) -> tuple[str, str]:
+    """(key path, message) of the first error pydantic reports on ``data``."""
     err = exc.errors()[0]
     ctx_error = (err.get("ctx") or {}).get("error")
     if isinstance(ctx_error, Located):
-        return key_path(ctx_error.loc, tags=False), ctx_error.what
+        return ".".join(str(p) for p in ctx_error.loc), ctx_error.what
     msg = err["msg"]
     for prefix in ("Value error, ", "Assertion failed, "):
         msg = msg.removeprefix(prefix)
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
-    return key_path(tuple(err["loc"])), msg
+    msg = re.sub(r" or instance of \w+$", "", msg)  # "a valid dictionary or instance of RobotSpec"
+    return key_path(tuple(err["loc"]), data), msg
 
 
 def nonfinite(data: Any) -> tuple[str, str] | None:

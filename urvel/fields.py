@@ -14,7 +14,7 @@ import re
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import AfterValidator, BeforeValidator, Discriminator, Field, Strict, Tag
+from pydantic import AfterValidator, BaseModel, BeforeValidator, Discriminator, Field, Strict, Tag
 
 from urvel.angles import AngleError, parse_number
 
@@ -75,6 +75,8 @@ def by_shape(**tags: str) -> Any:
     message = tags.pop("message")
 
     def pick(value: Any) -> str | None:
+        if isinstance(value, BaseModel):  # serializing: a model came from a mapping
+            return tags.get("dict")
         if isinstance(value, list) and "nested" in tags and value and isinstance(value[0], list):
             return tags["nested"]
         if isinstance(value, bool):

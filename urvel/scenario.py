@@ -36,7 +36,7 @@ def validate(data: object, file: str) -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        raise ScenarioError(file, *first_error(exc)) from None
+        raise ScenarioError(file, *first_error(exc, data)) from None
 
 
 def read_yaml(path: Path) -> Any:
