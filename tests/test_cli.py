@@ -95,7 +95,9 @@ BAD = {
 
 def _bad_scenario(extra: str) -> str:
     # `extra` may bring its own targets: a second targets: key would be refused as a duplicate
-    targets = "" if extra.startswith("targets:") else "targets: {t1: {joints: [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]}}\n"
+    targets = (
+        "" if extra.startswith("targets:") else "targets: {t1: {joints: [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]}}\n"
+    )
     return f"name: bad\n{targets}{extra}\n"
 
 

@@ -1,4 +1,4 @@
-"""The scenario's pydantic models (SPEC §4); urvel.scenario loads and validates them.
+"""The scenario's pydantic models; urvel.scenario loads and validates them.
 
 Every model forbids unknown keys, so a typo such as ``lamda:`` is an error instead of a silent default.
 Numbers are strict, finite and bounded (urvel.fields). Checks that span several fields raise Located,

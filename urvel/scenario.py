@@ -1,4 +1,4 @@
-"""The scenario format (SPEC §4): loading a file, ``--set`` overrides, validation and dumping.
+"""The scenario format: loading a file, ``--set`` overrides, validation and dumping.
 
 Validation happens once, here, at the boundary: the file is read by urvel.yaml_loader (a small regular
 UTF-8 file, no duplicate keys, bounded aliases), every number anywhere in it must be finite

@@ -1,4 +1,4 @@
-"""The goal poses of a scenario (SPEC §4): a joint configuration, a position with a rotation, or a 4x4.
+"""The goal poses of a scenario: a joint configuration, a position with a rotation, or a 4x4.
 
 A target's form is chosen by its keys, so an error names the form the user meant. Rotations are checked
 here: a quaternion must be unit and a matrix orthonormal with det +1, to 1e-6.
@@ -41,7 +41,7 @@ SequenceStep = Annotated[tuple[Literal["x", "y", "z"], Angle], Field()]
 
 
 class Rotation(Strict):
-    """Exactly one of the rotation forms of SPEC §4."""
+    """Exactly one rotation form: rpy, quaternion [w, x, y, z], axis_angle, matrix or sequence."""
 
     rpy: AngleVec3 | None = None
     quaternion: Vec4 | None = None  # [w, x, y, z]

@@ -18,7 +18,7 @@ import yaml
 from yaml.nodes import MappingNode, Node, SequenceNode
 
 MAX_FILE_BYTES = 1_000_000  # a shipped scenario is about 2 KB
-MAX_VALUES = 100_000  # YAML nodes once every alias is expanded
+MAX_VALUES = 20_000  # YAML nodes, every alias expanded; a scenario has a few hundred
 MAX_DEPTH = 50  # nesting levels, aliases expanded
 
 
@@ -26,19 +26,26 @@ class YamlLimit(yaml.MarkedYAMLError):
     """A well-formed YAML document that urvel refuses: a duplicate key, too many values, too deep."""
 
 
+_TOO_MANY = f"more than {MAX_VALUES} values"
+
+
 # YAML 1.1 wants a dot in floats, so PyYAML reads 1e-3 as a string. This resolver reads it as a float.
 class _Loader(yaml.SafeLoader):
     def __init__(self, stream: str):
         super().__init__(stream)
         self._depth = 0
+        self._nodes = 0
 
     def compose_node(self, parent: Node | None, index: Any) -> Node:
-        # PyYAML composes recursively: bound the nesting before Python's own recursion limit is reached
+        # PyYAML composes recursively: bound the nesting before Python's own recursion limit is
+        # reached, and stop a long document early (pure-Python parsing costs tens of µs a node)
         self._depth += 1
+        self._nodes += 1
         try:
-            if self._depth > MAX_DEPTH:
+            if self._depth > MAX_DEPTH or self._nodes > MAX_VALUES:
                 mark = self.peek_event().start_mark
-                raise YamlLimit(problem=f"nested deeper than {MAX_DEPTH} levels", problem_mark=mark)
+                what = f"nested deeper than {MAX_DEPTH} levels" if self._depth > MAX_DEPTH else _TOO_MANY
+                raise YamlLimit(problem=what, problem_mark=mark)
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -97,8 +104,7 @@ def _measure(root: Node) -> None:
             depth[key] = 1 + max((depth[id(k)] for k in kids), default=0)
             if size[key] > MAX_VALUES:
                 raise YamlLimit(
-                    problem=f"more than {MAX_VALUES} values once its aliases are expanded",
-                    problem_mark=node.start_mark,
+                    problem=f"{_TOO_MANY} once its aliases are expanded", problem_mark=node.start_mark
                 )
             if depth[key] > MAX_DEPTH:
                 raise YamlLimit(
