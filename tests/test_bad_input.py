@@ -99,6 +99,8 @@ CASES = {
     "name 300 chars": (_replace("name: tiny", "name: " + "a" * 300), [], f"error: {F}: name: name must start with a letter or digit…"),
     "frame name": (_replace("  s1:", "  '1s':"), [], f"error: {F}: singular.1s: frame name '1s' must be an identifier (letters, digits, '_'; at most 100)"),
     "empty --out": (GOOD, ["--out", ""], "error: --out: must not be empty"),
+    "urdf path too long": (GOOD, ["--set", "robot={urdf: " + "x" * 300 + ".urdf}"],
+                           f"error: {F}: --set robot.urdf: path too long (at most 255 bytes a component, 4096 in all)"),
     # the file itself
     "over 1 MB": (BIG, [], f"error: {F}: file is {len(BIG.encode())} bytes; a scenario is at most 1000000 bytes"),
     "not UTF-8": (b"name: \xff\xfe\n", [], f"error: {F}: not UTF-8 text (byte 0xff at offset 6)"),

@@ -59,6 +59,16 @@ class RobotSpec(Strict):
     )
     joint_position_limits: JointLimits | None = None  # [rad]; default: the model's own
 
+    @field_validator("urdf")
+    @classmethod
+    def _openable(cls, path: Path | None) -> Path | None:
+        # a name the system cannot even look up (ENAMETOOLONG, a NUL) would fail later as an OSError
+        if path is not None and "\0" in str(path):
+            raise ValueError("a path cannot hold a NUL character")
+        if path is not None and (len(str(path)) > 4096 or any(len(p.encode()) > 255 for p in path.parts)):
+            raise ValueError("path too long (at most 255 bytes a component, 4096 in all)")
+        return path
+
     @model_validator(mode="before")
     @classmethod
     def _default_model(cls, data: Any) -> Any:
