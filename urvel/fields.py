@@ -19,7 +19,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, Discriminator, 
 from urvel.angles import AngleError, parse_number
 
 MAX_ANGLE_RAD = 100.0  # about 16 turns; UR joints span ±2π
-MAX_POSITION_M = 10.0  # the largest UR (UR20/UR30) reaches 1.75 m
+MAX_POSITION_M = 10.0  # the longest reach of a UR (the UR20) is 1.75 m
 MAX_LAMBDA = 10.0  # damping λ and λ_max; useful values are 0.01 to 0.2
 MAX_SIGMA = 10.0  # the σ threshold of adaptive damping; σ of a UR Jacobian is at most about 2
 MAX_WEIGHT_PER_S = 1000.0  # every entry of K_position, K_orientation [1/s]
@@ -28,7 +28,7 @@ MAX_JOINT_SPEED_RAD_S = 100.0  # UR joints manage about π rad/s
 MAX_TOLERANCE_M = 10.0
 MAX_TOLERANCE_RAD = math.pi  # an orientation error is at most π
 MAX_MAGNITUDE = 1.0e6  # any other number: quaternion, axis and matrix entries
-MAX_STEPS = 100_000_000  # duration / dt: about 40 minutes of stepping alone
+MAX_STEPS = 100_000_000  # duration / dt: 8 to 40 minutes of stepping (5 to 20 µs a step)
 MAX_NAME_CHARS = 100
 
 SAFE_NAME = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_.-]{{0,{MAX_NAME_CHARS - 1}}}")
@@ -41,7 +41,7 @@ def real(ge: float | None = None, le: float | None = None, gt: float | None = No
 
 
 Real = real(-MAX_MAGNITUDE, MAX_MAGNITUDE)
-Positive = real(gt=0.0)  # [s]; bounded by the step count (urvel.scenario.Simulation)
+Positive = real(gt=0.0)  # [s]; dt and duration, bounded by the step count (urvel.models.Simulation)
 Lambda = real(0.0, MAX_LAMBDA)
 PositionCoordinate = real(-MAX_POSITION_M, MAX_POSITION_M)
 LambdaMax = real(le=MAX_LAMBDA, gt=0.0)

@@ -45,8 +45,8 @@ from urvel.targets import JointsTarget, Strict, Target
 
 
 class JointLimits(Strict):
-    lower: Joints
-    upper: Joints
+    lower: Joints = Field(description="[rad], each within ±100 rad")
+    upper: Joints = Field(description="[rad], each within ±100 rad")
 
 
 class RobotSpec(Strict):
@@ -95,7 +95,8 @@ class Simulation(Strict):
     dt: Positive = Field(0.002, description="[s], > 0 and ≤ duration")
     duration: Positive = Field(30.0, description=f"[s], > 0; duration / dt at most {MAX_STEPS:.0e} steps")
     initial: Configuration = Field(
-        default_factory=lambda: [0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0]
+        default_factory=lambda: [0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0],
+        description="[rad], each within ±100 rad, or the name of a singular entry or joints target",
     )
 
     @model_validator(mode="after")
@@ -159,7 +160,7 @@ class Controller(Strict):
     weights: Weights = Field(default_factory=Weights)
     velocity_limit: Literal["clip", "scale"] = "clip"
     reset_gain: Gain = Field(1.0, description="[1/s] in (0, 1000]: u = g·(q_reset − q) while reset is on")
-    reset_configuration: Joints | None = None  # [rad]; default q = 0
+    reset_configuration: Joints | None = Field(None, description="[rad], each within ±100 rad; default q = 0")
 
 
 class Event(Strict):
@@ -187,7 +188,7 @@ class Scenario(Strict):
     simulation: Simulation = Field(default_factory=Simulation)
     controller: Controller = Field(default_factory=Controller)
     targets: dict[str, Target] = Field(default_factory=dict)
-    singular: dict[str, Joints] = Field(default_factory=dict)
+    singular: dict[str, Joints] = Field(default_factory=dict, description="[rad], each within ±100 rad")
     schedule: list[Event] = Field(default_factory=list)
     tolerance: Tolerance = Field(default_factory=Tolerance)
     sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(default_factory=dict)

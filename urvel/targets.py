@@ -68,7 +68,8 @@ class Rotation(Strict):
 
 
 class JointsTarget(Strict):
-    joints: Joints  # [rad]: the goal is the forward kinematics of this configuration
+    joints: Joints = Field(description="[rad], each within ±100 rad (or an expression such as pi/2, 90deg)")
+    # the goal is the forward kinematics of this configuration
 
 
 class PoseTarget(Strict):
