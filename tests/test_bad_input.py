@@ -123,15 +123,15 @@ CASES = {
     "--set joint count": (GOOD, ["--set", "targets.t1.joints=[0, 0]"], f"error: {F}: --set targets.t1.joints: expected 6 joint angles, got 2"),
     # weights
     "negative weight": (_replace("position: [1.0, 1.0, 1.0]", "position: [-1.0, 1.0, 1.0]"), [],
-                        f"error: {F}: controller.weights.position: a diagonal weight needs every entry ≥ 0 and not all zero, got [-1.0, 1.0, 1.0]"),
-    "zero weight": (_replace("orientation: [0.5, 0.5, 0.5]", "orientation: [0, 0, 0]"), [],
-                    f"error: {F}: controller.weights.orientation: a diagonal weight needs every entry ≥ 0 and not all zero, got [0.0, 0.0, 0.0]"),
+                        f"error: {F}: controller.weights.position: a diagonal weight needs every entry ≥ 0, got [-1.0, 1.0, 1.0]"),
+    "both weights zero": (_replace("weights: {position: [1.0, 1.0, 1.0], orientation: [0.5, 0.5, 0.5]}", "weights: {position: [0, 0, 0], orientation: [0, 0, 0]}"), [],
+                          f"error: {F}: controller.weights: K_position and K_orientation are both zero: the controller would command nothing"),
     "non-symmetric weight": (_replace("position: [1.0, 1.0, 1.0]", "position: [[1, 2, 0], [0, 1, 0], [0, 0, 1]]"), [],
                              f"error: {F}: controller.weights.position: a weight matrix must be symmetric, got [[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"),
     "indefinite weight": (_replace("position: [1.0, 1.0, 1.0]", "position: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]"), [],
                           f"error: {F}: controller.weights.position: a weight matrix must be positive semi-definite (smallest eigenvalue -1)"),
     "schedule weight": (_replace("lambda: 0.1}", "weights: {position: [-1, 1, 1]}}"), [],
-                        f"error: {F}: schedule.1.weights.position: a diagonal weight needs every entry ≥ 0 and not all zero, got [-1.0, 1.0, 1.0]"),
+                        f"error: {F}: schedule.1.weights.position: a diagonal weight needs every entry ≥ 0, got [-1.0, 1.0, 1.0]"),
 }  # fmt: skip
 
 

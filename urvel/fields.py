@@ -97,15 +97,17 @@ _Square = Annotated[list[_Diagonal], Field(min_length=3, max_length=3)]
 
 
 def _check_weight(w: list) -> list:
-    """A diagonal ≥ 0 and not all zero, or a symmetric positive semi-definite 3x3 matrix, not zero."""
+    """A diagonal ≥ 0, or a symmetric positive semi-definite 3x3 matrix.
+
+    One of the two gains may be zero (K_orientation = 0 is position-only control); ``Weights`` refuses
+    both at zero, which would command nothing.
+    """
     K = np.asarray(w, dtype=float)
     if K.ndim == 1:
-        if np.any(K < 0) or not np.any(K):
-            raise ValueError(f"a diagonal weight needs every entry ≥ 0 and not all zero, got {w}")
+        if np.any(K < 0):
+            raise ValueError(f"a diagonal weight needs every entry ≥ 0, got {w}")
         return w
-    if not np.any(K):
-        raise ValueError("a weight matrix must not be zero")
-    tol = 1e-9 * np.abs(K).max()
+    tol = 1e-9 * float(np.abs(K).max())
     if np.abs(K - K.T).max() > tol:
         raise ValueError(f"a weight matrix must be symmetric, got {w}")
     smallest = float(np.linalg.eigvalsh(K).min())

@@ -122,7 +122,7 @@ class AdaptiveDamping(Strict):
     adaptive: Adaptive
 
 
-_WEIGHT_HELP = "diagonal (every entry ≥ 0, not all zero) or a symmetric positive semi-definite 3x3, not zero; entries within ±1000 [1/s]"
+_WEIGHT_HELP = "diagonal (every entry ≥ 0) or a symmetric positive semi-definite 3x3; entries within ±1000 [1/s]; not both gains zero"
 
 
 class Weights(Strict):
@@ -132,6 +132,14 @@ class Weights(Strict):
     orientation: Weight = Field(
         default_factory=lambda: [0.5, 0.5, 0.5], description=f"K_orientation: {_WEIGHT_HELP}"
     )
+
+    @model_validator(mode="after")
+    def _not_both_zero(self) -> Weights:
+        if not (np.any(self.K_position) or np.any(self.K_orientation)):
+            raise ValueError(
+                "K_position and K_orientation are both zero: the controller would command nothing"
+            )
+        return self
 
     @property
     def K_position(self) -> np.ndarray:
