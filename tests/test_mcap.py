@@ -24,7 +24,7 @@ from urvel.plan import build_plan
 from urvel.recorders.base import temp_path
 from urvel.recorders.mcap import McapRecorder
 from urvel.scenario import validate
-from urvel.simulate import Simulation, run_arrays
+from urvel.simulate import Simulator, run_arrays
 
 HUMBLE = get_typestore(Stores.ROS2_HUMBLE)
 
@@ -76,7 +76,7 @@ class Recording:
         recorder = McapRecorder(self.plan, self.path)
         if chunk_bytes is not None:
             recorder.chunk_bytes = chunk_bytes  # several MCAP chunks per simulation chunk
-        sim = Simulation([self.plan], chunk_steps=64)
+        sim = Simulator([self.plan], chunk_steps=64)
         for chunks in sim:
             recorder.write(chunks[0])
         recorder.close(sim.final[0])
@@ -351,7 +351,7 @@ def test_interrupted_run_gives_a_finished_file(tmp_path):
     plan = _plan()
     path = tmp_path / "run.mcap"
     recorder = McapRecorder(plan, path)
-    first = next(iter(Simulation([plan], chunk_steps=40)))[0]
+    first = next(iter(Simulator([plan], chunk_steps=40)))[0]
     recorder.write(first)
     assert not path.exists()  # only complete files appear
     recorder.close(None)
@@ -370,7 +370,7 @@ def test_abort_leaves_nothing(tmp_path):
     plan = _plan()
     path = tmp_path / "run.mcap"
     recorder = McapRecorder(plan, path)
-    recorder.write(next(iter(Simulation([plan], chunk_steps=10)))[0])
+    recorder.write(next(iter(Simulator([plan], chunk_steps=10)))[0])
     recorder.abort()
     assert not path.exists() and not temp_path(path).exists()
     assert list(tmp_path.iterdir()) == []

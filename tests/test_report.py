@@ -15,7 +15,7 @@ from urvel.figures import SIZES
 from urvel.plan import build_plan
 from urvel.recorders.series import MAX_POINTS, SeriesRecorder, bucket_steps_for, load_series
 from urvel.scenario import validate
-from urvel.simulate import Simulation
+from urvel.simulate import Simulator
 
 SCENARIO = """
 name: rep
@@ -127,7 +127,7 @@ def test_report_of_a_folder_without_runs_is_bad_input(tmp_path):
 def _series(plan, chunk_steps: int, max_points: int = MAX_POINTS) -> dict:
     rec = SeriesRecorder(plan, Path("unused"), max_points)
     samples = {"qd": [], "sigma": [], "e": []}
-    sim = Simulation([plan], chunk_steps)
+    sim = Simulator([plan], chunk_steps)
     for (c,) in sim:
         rec.write(c)
         samples["qd"].append(np.abs(c.qd).max(axis=1))

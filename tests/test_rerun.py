@@ -28,7 +28,7 @@ from urvel.recorders.rerun import (
 )
 from urvel.robots import ur_description_dir
 from urvel.scenario import validate
-from urvel.simulate import Simulation
+from urvel.simulate import Simulator
 from urvel.streams import Chunk, concat
 
 
@@ -58,7 +58,7 @@ def record(model: str, folder: Path, chunk_steps: int = 100) -> Recorded:
     plan = build_plan(validate(scenario(model), "test.yaml"))
     path = folder / "run.rrd"
     recorder = RerunRecorder(plan, path)
-    sim = Simulation([plan], chunk_steps=chunk_steps)
+    sim = Simulator([plan], chunk_steps=chunk_steps)
     chunks = []
     for (chunk,) in sim:
         recorder.write(chunk)
@@ -157,7 +157,7 @@ def test_sim_time_is_the_integer_nanosecond_time(tmp_path):
     data["schedule"] = [{"at": 0.0, "target": "t1"}]
     plan = build_plan(validate(data, "test.yaml"))
     recorder = RerunRecorder(plan, tmp_path / "run.rrd")
-    for (chunk,) in Simulation([plan], chunk_steps=100):
+    for (chunk,) in Simulator([plan], chunk_steps=100):
         recorder.write(chunk)
     recorder.close(None)
     k = np.arange(plan.n_steps)
@@ -319,7 +319,7 @@ def test_file_appears_only_on_close_and_abort_leaves_nothing(tmp_path):
     plan = build_plan(validate(scenario("ur3e"), "test.yaml"))
     path = tmp_path / "run.rrd"
     recorder = RerunRecorder(plan, path)
-    first = next(iter(Simulation([plan], chunk_steps=50)))[0]
+    first = next(iter(Simulator([plan], chunk_steps=50)))[0]
     recorder.write(first)
     assert temp_path(path).exists() and not path.exists()
     recorder.close(None)
@@ -343,7 +343,7 @@ def test_urdf_without_visuals_still_draws_a_robot(tmp_path):
     data["robot"] = {"urdf": str(bare)}
     plan = build_plan(validate(data, "test.yaml"))
     recorder = RerunRecorder(plan, tmp_path / "run.rrd")
-    recorder.write(next(iter(Simulation([plan], chunk_steps=10)))[0])
+    recorder.write(next(iter(Simulator([plan], chunk_steps=10)))[0])
     recorder.close(None)
     names = entities(tmp_path / "run.rrd")
     assert not any("visual_geometries" in e for e in names)

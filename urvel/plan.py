@@ -24,7 +24,7 @@ from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Sce
 
 
 @dataclass(frozen=True)
-class Event:
+class Switch:
     """A schedule switch, resolved: None means 'leave as it is'."""
 
     step: int
@@ -50,7 +50,7 @@ class Plan:
     base_from_goal: np.ndarray  # (G, 4, 4)
     goal_quat_wxyz: np.ndarray  # (G, 4)
     initial_goal: int
-    events: tuple[Event, ...]  # in step order, then file order
+    events: tuple[Switch, ...]  # in step order, then file order
     lam: float
     adaptive: tuple[float, float] | None  # (λ_max, σ threshold ε) or None for constant damping
     K_position: np.ndarray  # (3, 3)
@@ -162,7 +162,7 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
     for ev in scenario.schedule:
         K = _weights(ev.weights) if ev.weights is not None else (None, None)
         goal = names.index(ev.target) if ev.target is not None else None
-        events.append(Event(round(ev.at / dt), goal, ev.lambda_, K[0], K[1], ev.reset))
+        events.append(Switch(round(ev.at / dt), goal, ev.lambda_, K[0], K[1], ev.reset))
     events.sort(key=lambda e: e.step)  # stable: file order within a step
 
     c = scenario.controller

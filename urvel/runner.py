@@ -20,7 +20,7 @@ from urvel.plan import Plan
 from urvel.recorders.base import commit, temp_path
 from urvel.recorders.summary import SummaryRecorder
 from urvel.scenario import dump
-from urvel.simulate import Simulation, group
+from urvel.simulate import Simulator, group
 from urvel.streams import Chunk
 
 SWITCH_INTERVAL_S = 0.001  # see _switch_interval
@@ -144,7 +144,7 @@ def _run_batch(plans, out_dirs, outputs, flag, on_chunk) -> list[RunResult]:
     except OSError as exc:
         _abort(sinks)
         raise RunError(f"{out_dirs[len(sinks)]}: cannot write: {exc.strerror or exc}") from None
-    sim = Simulation(plans)
+    sim = Simulator(plans)
     start = time.perf_counter()
     try:
         # The writers take a chunk on a second thread while the simulation steps the next one; at most

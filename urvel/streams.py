@@ -1,7 +1,8 @@
 """The arrays one run produces: the contract between the simulation and the recorders.
 
 The simulation yields a run in chunks of consecutive samples, so that memory stays flat however long the
-run. Sample k holds the state at t_k = k·dt and what the controller did with it (SPEC §2).
+run. Sample k holds the state at t_k = k·dt and what the controller did with it (docs/control-law.md,
+"Step semantics").
 """
 
 from __future__ import annotations
@@ -9,6 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+
+def t_ns(step: np.ndarray | int, dt_s: float) -> np.ndarray:
+    """Sample times in integer nanoseconds, round(k·dt·1e9), from the step index (never t += dt)."""
+    return np.round(np.asarray(step, dtype=np.float64) * dt_s * 1e9).astype(np.int64)
 
 
 @dataclass(frozen=True)

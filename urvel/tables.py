@@ -8,7 +8,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from urvel.control import manipulability
+from urvel import control
 from urvel.kinematics import Kinematics
 from urvel.plan import Plan
 from urvel.robots import REGISTRY, load_robot
@@ -72,7 +72,7 @@ def check_table(plan: Plan) -> None:
     for g, name in enumerate(plan.goal_names):
         T = plan.base_from_goal[g]
         q = plan.goal_joints[g]
-        sigma_min = None if q is None else float(manipulability(kin.jacobian(q)).sigma[-1])
+        sigma_min = None if q is None else float(control.sigma_min(kin.jacobian(q)))
         note = "singular (declared)" if plan.goal_is_singular[g] else ""
         if sigma_min is not None and sigma_min < NEAR_SINGULAR_SIGMA and not plan.goal_is_singular[g]:
             note = "[red]singular[/]" if sigma_min < 1e-6 else "[yellow]near-singular[/]"

@@ -14,7 +14,7 @@ from pathlib import Path
 from urvel.plan import build_plan
 from urvel.recorders.mcap import McapRecorder
 from urvel.scenario import validate
-from urvel.simulate import Simulation
+from urvel.simulate import Simulator
 
 STEPS = 10_000
 
@@ -27,7 +27,7 @@ def main(model: str = "ur3e") -> None:
         "singular": {"singular_1": [0, "-pi/2", 0, "-pi/2", 0, 0]},
     }
     plan = build_plan(validate(scenario, "bench.yaml"))
-    sim = Simulation([plan])
+    sim = Simulator([plan])
     chunks = [c[0] for c in sim]
     final = sim.final[0]
     assert sum(len(c) for c in chunks) == STEPS

@@ -244,7 +244,7 @@ class RerunRecorder:
 
     def _log_events(self) -> None:
         """The schedule's switches as a text log, at the step where each applies."""
-        from urvel.simulate import t_ns
+        from urvel.streams import t_ns
 
         rows = []
         for ev in self.plan.events:
