@@ -1,4 +1,4 @@
-"""Properties of the closed loop and its step semantics (SPEC §2)."""
+"""Properties of the closed loop and its step semantics (docs/control-law.md, "Step semantics")."""
 
 import numpy as np
 import pytest

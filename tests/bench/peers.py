@@ -2,7 +2,7 @@
 
 The task is the exercise 5.4 scenario's loop (configs/exercise_5_4.yaml): a UR3e (or the peer's nearest
 UR), dt = 0.002 s, from the config's initial q0 towards target_1. Each step: forward kinematics and the
-6×6 world-aligned Jacobian at tool0, e = [p_d − p; quaternion error] (SPEC §1, shortest path, K = I),
+6×6 world-aligned Jacobian at tool0, e = [p_d − p; quaternion error] (docs/control-law.md, shortest path, K = I),
 u = Jᵀ(JJᵀ + 2λ²I)⁻¹e with λ = 0.05, clip to ±0.7 rad/s, q += dt·qd.
 
 - ``naive``: numpy + Pinocchio the way a student writes it (np.linalg.inv, concatenate, per-step arrays).
@@ -49,7 +49,7 @@ def _exercise() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def quat_error(w_d: float, v_d: np.ndarray, w: float, v: np.ndarray) -> np.ndarray:
-    """SPEC §1 orientation error from the desired [w_d, v_d] and current [w, v] unit quaternions."""
+    """The orientation error of docs/control-law.md from the desired [w_d, v_d] and current [w, v] unit quaternions."""
     v_c = -v  # conjugate of the current rotation
     w_e = w_d * w - v_d @ v_c
     v_e = w_d * v_c + w * v_d + np.cross(v_d, v_c)
@@ -154,7 +154,7 @@ def pink() -> dict:
 
     The nearest equivalent of the law: task gain α = dt (K = I: Δq/dt solves J v = e), Tikhonov
     damping 2λ² (so the unconstrained QP is the same DLS), a ±0.7 rad/s box limit instead of the clip.
-    Pink's error is the body-frame log6 of the pose error, not SPEC's quaternion error.
+    Pink's error is the body-frame log6 of the pose error, not urvel's quaternion error.
     """
     try:
         import pinocchio as pin
