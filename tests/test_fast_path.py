@@ -2,7 +2,7 @@
 
 Each recorded sample k is recomputed from what the loop recorded at q_k (its J and tool pose, checked
 against Pinocchio) with the reference's step: errors, command, limited command, q_{k+1} and the flags
-must be the loop's bit for bit, on random states, gains, dampings and limits.
+must be the loop's bit for bit, on random states, gains, λ and limits.
 """
 
 import numpy as np

@@ -9,6 +9,10 @@
 
 The loop (urvel/simulate.py, urvel/stepper.py) calls Pinocchio per run, then Controller.step once for
 the batch. tests/reference_law.py is the plain numpy transcription the tests hold all of this to.
+
+numba caches each compiled function in urvel/control/__pycache__, keyed by the file it is defined in
+only: law.step compiles in the tests of fallback.py and the 2λ² of damping.py, so after editing those,
+delete the cache (or touch law.py), or law.step keeps the old code.
 """
 
 from __future__ import annotations

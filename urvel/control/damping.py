@@ -20,7 +20,7 @@ from numba import njit
 
 @njit(cache=True)
 def two_lam_sq(lam: float) -> float:
-    """2λ², the damping term of A = J Jᵀ + 2λ²I (compiled, and called from numpy code too)."""
+    """2λ², the term added to J Jᵀ in A = J Jᵀ + 2λ²I (compiled; numpy code calls it too)."""
     return 2.0 * (lam * lam)
 
 

@@ -41,9 +41,9 @@ _EYE.flags.writeable = False
 
 
 @njit(cache=True)
-def needs_check(damping: float, frob2_bound: float) -> bool:
-    """Test 1: False where 2λ² (``damping``) alone rules the fallback out; ``frob2_bound`` ≥ ‖J‖²_F."""
-    return damping < SAFE_MARGIN * FALLBACK_RATIO * (frob2_bound + damping)
+def needs_check(two_lam_sq_k: float, frob2_bound: float) -> bool:
+    """Test 1: False where 2λ² of the step alone rules the fallback out; ``frob2_bound`` ≥ ‖J‖²_F."""
+    return two_lam_sq_k < SAFE_MARGIN * FALLBACK_RATIO * (frob2_bound + two_lam_sq_k)
 
 
 @njit(cache=True)
@@ -73,10 +73,10 @@ def resolve(J: np.ndarray, e: np.ndarray, lam: float, frob2_bound: float) -> tup
     batch of one, so that numpy takes the same LAPACK paths, and gives the same bits, as it always has.
     """
     J, e = J[None], np.array(e)[None]
-    damping = two_lam_sq(lam)
+    two_lam_sq_k = two_lam_sq(lam)
     A = J @ np.swapaxes(J, -1, -2)
-    A += np.asarray(damping, dtype=float)[..., None, None] * _EYE
-    if needs_check(damping, frob2_bound) and _falls_back(A):
+    A += np.asarray(two_lam_sq_k, dtype=float)[..., None, None] * _EYE
+    if needs_check(two_lam_sq_k, frob2_bound) and _falls_back(A):
         u = (np.linalg.pinv(J, rcond=FALLBACK_RATIO) @ e[..., None])[..., 0]
         return u[0], True
     y = np.linalg.solve(A, e[..., None])[..., 0]  # never singular here: the rule took those

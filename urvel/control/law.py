@@ -155,19 +155,19 @@ def step(J, X, runs, record) -> int:
             continue
         _weigh(run.K_position, sample.e_pos, e, 0)
         _weigh(run.K_orientation, sample.e_ori, e, 3)
-        damping = two_lam_sq(run.lam)
+        two_lam_sq_k = two_lam_sq(run.lam)
         for i in range(6):  # A = J Jᵀ + 2λ² I
             for j in range(i + 1):
                 s = 0.0
                 for k in range(nv):
                     s += Jb[i, k] * Jb[j, k]
                 A[i, j] = s
-            A[i, i] += damping
+            A[i, i] += two_lam_sq_k
         trace = 0.0
         for i in range(6):
             trace += A[i, i]
         solved = _cholesky_solve(A, e, y)
-        if solved and needs_check(damping, run.frob2_bound):
+        if solved and needs_check(two_lam_sq_k, run.frob2_bound):
             solved = ruled_out(A, trace, z)
         if not solved:  # the fallback may be needed: fallback.resolve decides
             run.pending = True
