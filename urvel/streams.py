@@ -30,7 +30,7 @@ class Chunk:
     e_ori: np.ndarray  # [n, 3] rotation vector of R_d R_cᵀ [rad], unweighted
     tool_xyzquat: np.ndarray  # [n, 7] base_from_tool: x y z [m], qx qy qz qw
     goal: np.ndarray  # [n] int32, index of the active goal in Plan.goal_names
-    lam: np.ndarray  # [n] λ_k, the damping of the step
+    lam: np.ndarray  # [n] λ_k
     saturated: np.ndarray  # [n] bool, the velocity limit changed u
     reset: np.ndarray  # [n] bool, reset mode was on
     fallback: np.ndarray  # [n] bool, DLS fell back to the SVD pseudoinverse
