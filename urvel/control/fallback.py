@@ -13,9 +13,9 @@ threshold, so three cheap tests that can only ever *rule the fallback out* come 
 margin SAFE_MARGIN = 10 so that rounding in a cheap test never decides a case the exact one would
 decide the other way:
 
-1. ``needs_check``, per run and per λ: the eigenvalues of A lie in [2λ², ‖J‖²_F + 2λ²], and ‖J‖²_F is
+1. ``needs_check``, from λ alone: the eigenvalues of A lie in [2λ², ‖J‖²_F + 2λ²], and ‖J‖²_F is
    bounded over all configurations (Kinematics.jacobian_frobenius_bound), so the ratio is at least
-   2λ²/(bound + 2λ²). Where that clears the threshold, the law never looks again.
+   2λ²/(bound + 2λ²). Where that clears the threshold (any λ above about 1e-5), nothing else is tested.
 2. ``ruled_out``, inside the compiled law, from the Cholesky factor A = L Lᵀ it solves with:
    ‖A⁻¹‖₂ ≤ ‖L⁻¹‖²_F and λ_max ≤ tr A, so λ_min/λ_max ≥ 1/(‖L⁻¹‖²_F · tr A), within a factor n² of
    the truth. A step that neither test clears (or whose Cholesky factorization fails) is *pending*.
