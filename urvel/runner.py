@@ -25,7 +25,7 @@ from urvel.plan import Plan
 from urvel.recorders.base import commit, temp_path
 from urvel.recorders.summary import SummaryRecorder
 from urvel.scenario import dump
-from urvel.simulate import Simulation, group
+from urvel.simulate import Simulator, group
 from urvel.streams import Chunk
 
 __all__ = ["Outputs", "RunError", "RunResult", "run_plans", "write_scenario"]
@@ -120,7 +120,7 @@ def _run_batch(
     except OSError as exc:
         _abort(sinks)
         raise RunError(f"{runs[len(sinks)].shown}: cannot write: {describe(exc)}") from None
-    sim = Simulation(plans)
+    sim = Simulator(plans)
     steps = iter(sim)
     start = time.perf_counter()
     try:
