@@ -23,7 +23,7 @@ from urvel.analysis.table import csv_text
 from urvel.plan import build_plan
 from urvel.recorders.summary import SummaryRecorder
 from urvel.scenario import validate
-from urvel.simulate import Simulation
+from urvel.simulate import Simulator
 from urvel.streams import concat
 from urvel.sweep import plan_sweep, run_sweep
 
@@ -94,7 +94,7 @@ def test_fold_of_chunks_equals_the_metric_over_the_whole_run():
     results, chunks = [], []
     for chunk_steps in (7, 1000):
         rec = SummaryRecorder(plan, Path("unused"))
-        sim = Simulation([plan], chunk_steps)
+        sim = Simulator([plan], chunk_steps)
         chunks = [c for (c,) in sim]
         for c in chunks:
             rec.write(c)
