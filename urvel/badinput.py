@@ -1,8 +1,8 @@
 """Bad input: the error that names a file and a key path, and how each kind of failure gets its key.
 
-Every refusal of a scenario, an override or a sweep value ends as a ScenarioError: one line on stderr,
-exit code 2. The key path is the one the user wrote (``targets.t1.joints.0``), never pydantic's internal
-names for union members, and a value given by ``--set`` is blamed on ``--set``.
+Every refusal of a scenario, an override or a sweep value ends as a ScenarioError (urvel.errors): one
+line on stderr, exit code 2. The key path is the one the user wrote (``targets.t1.joints.0``), never
+pydantic's internal names for union members, and a value given by ``--set`` is blamed on ``--set``.
 """
 
 from __future__ import annotations
@@ -13,6 +13,8 @@ import sys
 from typing import Any
 
 from pydantic import ValidationError
+
+from urvel.errors import ScenarioError  # re-exported: the error is defined with the others
 
 # The tags of the scenario's discriminated unions (urvel.fields, urvel.targets): pydantic puts them in an
 # error's location.
@@ -28,14 +30,6 @@ UNION_TAGS = {
     "<each>",
     "<name>",
 }
-
-
-class ScenarioError(ValueError):
-    """Bad input: a file, a key path inside it, and what is wrong. Printed as one line, exit code 2."""
-
-    def __init__(self, file: str, key: str, what: str):
-        super().__init__(f"{file}: {key}: {what}" if key else f"{file}: {what}")
-        self.file, self.key, self.what = file, key, what
 
 
 class Located(ValueError):

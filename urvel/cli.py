@@ -1,23 +1,26 @@
 """The urvel command line: each command parses, delegates, and turns known failures into exit codes.
 
-Exit codes (SPEC §5): 0 ok; 1 a run failed (I/O, divergence, a folder in use or not urvel's); 2 bad
-input; 128 + N stopped by signal N (130 SIGINT, 143 SIGTERM, 129 SIGHUP; urvel.signals).
+Exit codes: 0 ok; 1 a run failed (I/O, a folder in use or not urvel's); 2 bad input; 128 + N stopped
+by signal N (130 SIGINT, 143 SIGTERM, 129 SIGHUP; urvel.signals). Each error class carries its code
+(urvel.errors).
+
+Start-up is kept short: this module imports only typer and the standard library at the top, and each
+command imports what it needs (numpy, pydantic, Pinocchio, numba, rerun) inside its body, so
+``urvel --help`` and ``urvel schema`` load none of the simulation (tests/test_startup.py).
 """
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Callable
 from functools import wraps
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 from typer.core import TyperGroup
 
-from urvel.runner import RunError
+from urvel.errors import UrvelError
 
 
 def _one_line(exc: Exception) -> str:
@@ -65,12 +68,19 @@ app = typer.Typer(
     help="Task-space velocity control of Universal Robots arms: run scenarios, sweep λ and weights, "
     "record MCAP and Rerun.",
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # click's plain help: rich's formatter would add ~0.3 s to every --help
 )
 
 ScenarioArg = Annotated[
-    Path | None, typer.Argument(help="Scenario YAML; default: the exercise scenario shipped with urvel.")
+    Path | None,
+    typer.Argument(
+        metavar="SCENARIO", help="Scenario YAML; default: the exercise scenario shipped with urvel."
+    ),
 ]
-SetOpt = Annotated[list[str] | None, typer.Option("--set", help="Override a key: path=value (repeatable).")]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option("--set", metavar="PATH=VALUE", help="Override a key: path=value (repeatable)."),
+]
 
 
 def _folder(text: str) -> Path:
@@ -82,6 +92,8 @@ def _folder(text: str) -> Path:
 
 def default_scenario() -> Path:
     """The exercise scenario shipped inside the package (configs/exercise_5_4.yaml is the same file)."""
+    from importlib import resources
+
     return Path(str(resources.files("urvel") / "data" / "exercise_5_4.yaml"))
 
 
@@ -91,18 +103,14 @@ def fail(message: str, code: int) -> typer.Exit:
 
 
 def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Bad input → one line and exit 2; a failed run → one line and exit 1. No tracebacks."""
+    """Any UrvelError → one line ``error: <message>`` and its exit code (2 bad input, 1 a failed run)."""
 
     @wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from urvel.scenario import ScenarioError
-
         try:
             return fn(*args, **kwargs)
-        except ScenarioError as exc:
-            raise fail(str(exc), 2) from None
-        except RunError as exc:
-            raise fail(str(exc), 1) from None
+        except UrvelError as exc:
+            raise fail(str(exc), exc.exit_code) from None
 
     return wrapper
 
@@ -125,7 +133,8 @@ def load_plan(scenario: Path | None, overrides: list[str] | None):
 def run(
     scenario: ScenarioArg = None,
     out: Annotated[
-        Path | None, typer.Option(parser=_folder, help="Run folder; default recordings/<name>/.")
+        Path | None,
+        typer.Option(parser=_folder, metavar="DIR", help="Run folder; default recordings/<name>/."),
     ] = None,
     set_: SetOpt = None,
     mcap: Annotated[bool, typer.Option("--mcap/--no-mcap", help="Write run.mcap (ROS 2).")] = True,
@@ -152,7 +161,9 @@ def run(
 
 @app.command()
 @guarded
-def check(scenario: Annotated[Path, typer.Argument(help="Scenario YAML.")], set_: SetOpt = None) -> None:
+def check(
+    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="Scenario YAML.")], set_: SetOpt = None
+) -> None:
     """Validate a scenario; show each target's pose and warn about singular or unreachable ones."""
     from urvel.tables import check_table
 
@@ -170,13 +181,15 @@ def robots() -> None:
 @app.command()
 def schema() -> None:
     """The scenario JSON Schema, for editor completion."""
+    import json
+
     from urvel.scenario import Scenario
 
     typer.echo(json.dumps(Scenario.model_json_schema(by_alias=True), indent=2))
 
 
 @app.command()
-def view(path: Annotated[Path, typer.Argument(help="A .rrd recording.")]) -> None:
+def view(path: Annotated[Path, typer.Argument(metavar="RRD", help="A .rrd recording.")]) -> None:
     """Open a recording in the Rerun viewer shipped with rerun-sdk."""
     if not path.is_file():
         raise fail(f"{path}: file not found", 2)
@@ -197,18 +210,27 @@ def main() -> None:  # pragma: no cover - the console entry is urvel.__main__.ma
 @app.command()
 @guarded
 def sweep(
-    axis: Annotated[str, typer.Argument(help="lambda | weights | grid | a dotted path (simulation.dt …).")],
+    axis: Annotated[
+        str, typer.Argument(metavar="AXIS", help="lambda | weights | grid | a dotted path (simulation.dt …).")
+    ],
     scenario: ScenarioArg = None,
     values: Annotated[
-        str | None, typer.Option(help="Comma-separated: 0,0.01,0.05 (λ), 1:0.1,1:1 (weights), ur5,ur10 …")
+        str | None,
+        typer.Option(
+            metavar="LIST", help="Comma-separated: 0,0.01,0.05 (λ), 1:0.1,1:1 (weights), ur5,ur10 …"
+        ),
     ] = None,
-    jobs: Annotated[int | None, typer.Option(min=1, help="Worker processes; default: the cores.")] = None,
+    jobs: Annotated[
+        int | None, typer.Option(min=1, metavar="N", help="Worker processes; default: the cores.")
+    ] = None,
     record: Annotated[
         bool, typer.Option("--record/--no-record", help="Write each variant's MCAP and .rrd.")
     ] = True,
     out: Annotated[
         Path | None,
-        typer.Option(parser=_folder, help="Sweep folder; default recordings/<name>-sweep-<axis>/."),
+        typer.Option(
+            parser=_folder, metavar="DIR", help="Sweep folder; default recordings/<name>-sweep-<axis>/."
+        ),
     ] = None,
     set_: SetOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table.")] = False,
@@ -233,7 +255,7 @@ def sweep(
 
 @app.command()
 @guarded
-def report(folder: Annotated[Path, typer.Argument(help="A run or sweep folder.")]) -> None:
+def report(folder: Annotated[Path, typer.Argument(metavar="FOLDER", help="A run or sweep folder.")]) -> None:
     """Rebuild the table, sweep.csv, figures and report.md of a run or sweep folder, without re-running."""
     from urvel.analysis.report import build
 

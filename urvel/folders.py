@@ -24,7 +24,7 @@ from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager, suppress
 from pathlib import Path
 
-from urvel.errors import RunError
+from urvel.errors import FolderInUse, RunError
 
 # What a run folder may hold: the run's files, and the report and figures `urvel report` adds.
 RUN_FILES = frozenset(
@@ -103,7 +103,7 @@ class FolderLock:
         if not got:
             holder = self.holder()
             who = f"urvel process {holder}" if holder else "another urvel process"
-            raise RunError(f"{self.shown}: in use by {who}")
+            raise FolderInUse(f"{self.shown}: in use by {who}")
 
     def try_acquire(self) -> bool:
         while True:

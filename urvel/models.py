@@ -40,7 +40,7 @@ from urvel.fields import (
     check_name,
     weight_matrix,
 )
-from urvel.robots import REGISTRY
+from urvel.robots.registry import REGISTRY
 from urvel.targets import JointsTarget, Strict, Target
 
 

@@ -21,8 +21,8 @@ from urvel.kinematics import (
     quat_wxyz_from_matrix,
 )
 from urvel.robots import FrameNotFound, Robot, load_robot, load_urdf_robot
+from urvel.robots.urdf_text import urdf_with_limits
 from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Scenario, ScenarioError, Weights
-from urvel.urdf_model import urdf_with_limits
 
 
 @dataclass(frozen=True)

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from urvel import signals
+from urvel.atomic import write_text_atomic
 from urvel.errors import RunError
 from urvel.folders import RunFolder, claimed, describe
 from urvel.plan import Plan
-from urvel.recorders.base import commit, temp_path
 from urvel.recorders.summary import SummaryRecorder
 from urvel.scenario import dump
 from urvel.simulate import Simulation, group
@@ -177,6 +177,4 @@ def _abort(sinks: list[list]) -> None:
 
 
 def write_scenario(plan: Plan, path: Path) -> None:
-    tmp = temp_path(path)
-    tmp.write_text(dump(plan.scenario))
-    commit(tmp, path)
+    write_text_atomic(path, dump(plan.scenario))

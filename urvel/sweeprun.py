@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from urvel import signals
+from urvel.atomic import temp_path, write_text_atomic
 from urvel.errors import RunError
 from urvel.folders import (
     FolderLock,
@@ -36,7 +37,10 @@ if TYPE_CHECKING:
     from urvel.sweep import Sweep
 
 MANIFEST = ".urvel-sweep.json"
-SWEEP_FILES = frozenset({"sweep.csv", "report.md", "figures", MANIFEST, f"{MANIFEST}.tmp"})
+# the manifest and its temp name (and the one older urvel versions used)
+SWEEP_FILES = frozenset(
+    {"sweep.csv", "report.md", "figures", MANIFEST, temp_path(Path(MANIFEST)).name, f"{MANIFEST}.tmp"}
+)
 
 
 def _is_run_folder(path: Path) -> bool:
@@ -77,9 +81,7 @@ def read_owner(folder: Path, shown: Path) -> tuple[list[str], list[str]] | None:
 
 def write_manifest(folder: Path, sweep: Sweep, variants: list[str]) -> None:
     data = {"scenario": sweep.name, "axes": [a.name for a in sweep.axes], "variants": variants}
-    tmp = folder / f"{MANIFEST}.tmp"
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    os.replace(tmp, folder / MANIFEST)
+    write_text_atomic(folder / MANIFEST, json.dumps(data, indent=1) + "\n")
 
 
 def remove_stale(folder: Path, labels: list[str]) -> tuple[list[str], list[str]]:

@@ -10,14 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from urvel.analysis.study import Study, load_study
-
-
-def _write(path: Path, text: str) -> None:
-    from urvel.recorders.base import commit, temp_path
-
-    tmp = temp_path(path)
-    tmp.write_text(text)
-    commit(tmp, path)
+from urvel.atomic import write_text_atomic
 
 
 def build(folder: Path, table: bool = True) -> Study:
@@ -28,9 +21,9 @@ def build(folder: Path, table: bool = True) -> Study:
 
     study = load_study(folder)
     if study.is_sweep:
-        _write(folder / "sweep.csv", csv_text(study))
+        write_text_atomic(folder / "sweep.csv", csv_text(study))
     figures = make_figures(study, folder / "figures")
-    _write(folder / "report.md", markdown(study, figures))
+    write_text_atomic(folder / "report.md", markdown(study, figures))
     if table:
         print_table(study)
     return study

@@ -1,12 +1,13 @@
-"""The recorder contract and the temp-name-then-rename rule shared by every writer."""
+"""The recorder contract. The temp-name-then-rename rule every writer follows lives in urvel.atomic."""
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import Protocol
 
+from urvel.atomic import commit, discard, temp_path
 from urvel.streams import Chunk, Final
+
+__all__ = ["Recorder", "commit", "discard", "temp_path"]
 
 
 class Recorder(Protocol):
@@ -19,16 +20,3 @@ class Recorder(Protocol):
 
     def abort(self) -> None:
         """Drop the partial file (a run that failed)."""
-
-
-def temp_path(path: Path) -> Path:
-    """Where a file is written before it is complete: beside its final name, hidden."""
-    return path.with_name(f".{path.name}.partial")
-
-
-def commit(tmp: Path, path: Path) -> None:
-    os.replace(tmp, path)
-
-
-def discard(tmp: Path) -> None:
-    tmp.unlink(missing_ok=True)

@@ -107,7 +107,7 @@ def save(fig, path: Path) -> Path:
 
     from PIL import Image  # a matplotlib dependency
 
-    from urvel.recorders.base import commit, temp_path
+    from urvel.atomic import commit, temp_path
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})

@@ -1,21 +1,14 @@
-"""The robot registry: every Robot is made here, from models that ``dh`` and ``urdf_model`` build.
+"""Robots ready for the control loop: a registry name or a URDF file, made into a Pinocchio model.
 
-Three sources:
-- ``ur3``, ``ur5``, ``ur10``: the example-robot-data URDFs, found from the installed distribution;
-- ``ur3e`` … ``ur30``: built from Universal Robots' DH table as a chain of ``JointModelRZ``;
-- any other arm: a URDF path with its base and tool frame names.
-
-Every URDF is checked (``urdf_check``) before Pinocchio reads it (``urdf_model``), so a model here is
-always one our own URDF parser agrees with. Every model follows ROS ``ur_description``: ``base_link``
-is the root, ``base`` = base_link·Rz(π) is DH frame 0 and ``tool0`` is DH frame 6, so
-``base_link_from_tool0(q) = Rz(π)·DH(q)``. As in ``ur_description``, the UR3 and UR3e wrist 3 turns
-without limit (a continuous joint): its position limits are ±inf.
+Every URDF is checked (``urdf_check``) before Pinocchio reads it (``urvel.robots.urdf_model``), so a
+model here is always one our own URDF parser agrees with. Every model follows ROS ``ur_description``
+(``urvel.robots.registry``): ``base_link_from_tool0(q) = Rz(π)·DH(q)``. A registry model gets the
+registry's speed limits; a URDF file keeps its own.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib.metadata
 import math
 from dataclasses import dataclass
 from functools import cache
@@ -24,74 +17,15 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from urvel.dh import DH, JOINT_NAMES, LINK_NAMES, POSITION_LIMIT_RAD, build_dh_model
+from urvel.errors import FrameNotFound
 from urvel.recorders.links import parse_urdf
+from urvel.robots.dh import build_dh_model
+from urvel.robots.registry import DH, lookup, position_limits_rad, ur_description_dir
+from urvel.robots.urdf_model import model_from_urdf
+from urvel.robots.urdf_text import dh_urdf
 from urvel.urdf_check import check_urdf, read_urdf_text
-from urvel.urdf_model import model_from_urdf
 
-
-class UnknownRobot(ValueError):
-    """A robot model name that is not in the registry."""
-
-
-class FrameNotFound(ValueError):
-    """A frame name that the model does not have."""
-
-
-def _deg(*values: float) -> tuple[float, ...]:
-    return tuple(math.radians(v) for v in values)
-
-
-@dataclass(frozen=True)
-class Entry:
-    """One registry row: where a model comes from and its limits."""
-
-    source: str  # "example-robot-data" or "dh"
-    dh: DH
-    velocity_limit_rad_s: tuple[float, ...]
-    urdf_name: str | None = None
-    unlimited: tuple[int, ...] = ()  # joints (0-based) that turn without position limit (continuous)
-
-
-_SPEED_UR3 = _deg(180, 180, 180, 360, 360, 360)
-_SPEED_UR5 = _deg(180, 180, 180, 180, 180, 180)
-_SPEED_UR10 = _deg(120, 120, 180, 180, 180, 180)
-_SPEED_UR20 = _deg(120, 120, 150, 210, 210, 210)
-
-REGISTRY: dict[str, Entry] = {
-    "ur3": Entry(
-        "example-robot-data",
-        DH(0.1519, -0.24365, -0.21325, 0.11235, 0.08535, 0.0819),
-        _SPEED_UR3,
-        "ur3_robot.urdf",
-        unlimited=(5,),
-    ),
-    "ur5": Entry(
-        "example-robot-data",
-        DH(0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823),
-        _SPEED_UR5,
-        "ur5_robot.urdf",
-    ),
-    "ur10": Entry(
-        "example-robot-data",
-        DH(0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922),
-        _SPEED_UR10,
-        "ur10_robot.urdf",
-    ),
-    "ur3e": Entry("dh", DH(0.15185, -0.24355, -0.2132, 0.13105, 0.08535, 0.0921), _SPEED_UR3, unlimited=(5,)),
-    "ur5e": Entry("dh", DH(0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996), _SPEED_UR5),
-    "ur10e": Entry("dh", DH(0.1807, -0.6127, -0.57155, 0.17415, 0.11985, 0.11655), _SPEED_UR10),
-    "ur16e": Entry("dh", DH(0.1807, -0.4784, -0.36, 0.17415, 0.11985, 0.11655), _SPEED_UR10),
-    "ur20": Entry("dh", DH(0.2363, -0.862, -0.7287, 0.201, 0.1593, 0.1543), _SPEED_UR20),
-    "ur30": Entry("dh", DH(0.2363, -0.637, -0.5037, 0.201, 0.1593, 0.1543), _SPEED_UR20),
-}
-
-__all__ = ["DH", "JOINT_NAMES", "LINK_NAMES", "REGISTRY", "Robot", "build_dh_model", "load_robot"]
-
-
-def position_limits_rad(entry: Entry) -> tuple[float, ...]:
-    """A DH model's upper position limits [rad] (the lower are their negatives); inf for no limit."""
-    return tuple(math.inf if i in entry.unlimited else v for i, v in enumerate(POSITION_LIMIT_RAD))
+__all__ = ["Robot", "load_robot", "load_urdf_robot", "with_frames"]
 
 
 @dataclass(frozen=True)
@@ -120,25 +54,6 @@ class Robot:
     @property
     def nv(self) -> int:
         return self.model.nv
-
-
-def robot_names() -> list[str]:
-    return list(REGISTRY)
-
-
-@cache
-def ur_description_dir() -> Path:
-    """example-robot-data's ``ur_description`` folder, found from the installed distribution."""
-    dist = importlib.metadata.distribution("example-robot-data")
-    for f in dist.files or ():
-        if f.name == "ur5_robot.urdf" and "ur_description" in f.parts:
-            return Path(dist.locate_file(f)).parent.parent
-    raise FileNotFoundError("example-robot-data is installed but has no ur_description/urdf/ur5_robot.urdf")
-
-
-def package_share_dir() -> Path:
-    """The ``share`` folder that ``package://example-robot-data/...`` URIs resolve against."""
-    return ur_description_dir().parents[2]
 
 
 def _frame_id(model: pin.Model, name: str, key: str) -> int:
@@ -223,13 +138,9 @@ def with_frames(robot: Robot, base_frame: str, tool_frame: str) -> Robot:
 
 @cache
 def _registry_robot(name: str) -> Robot:
-    entry = REGISTRY.get(name)
-    if entry is None:
-        raise UnknownRobot(f"unknown robot {name!r} (known: {', '.join(REGISTRY)})")
+    entry = lookup(name)
     speeds = np.array(entry.velocity_limit_rad_s)
     if entry.source == "dh":
-        from urvel.urdf import dh_urdf
-
         upper = position_limits_rad(entry)
         text = dh_urdf(name, entry.dh, speeds, upper)
         check_urdf(text)

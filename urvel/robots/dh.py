@@ -1,0 +1,49 @@
+"""The Pinocchio chain of a DH-built UR arm: revolute-z joints, ROS frame names.
+
+``build_dh_model`` and ``urdf_text.dh_urdf`` give the same kinematics from the same table
+(``registry.DH``): Pinocchio's model for the loop, a URDF for the recordings.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from urvel.robots.registry import DH, JOINT_NAMES, LINK_NAMES, POSITION_LIMIT_RAD
+
+__all__ = ["build_dh_model"]
+
+
+def build_dh_model(dh: DH, position_upper_rad: tuple[float, ...] = POSITION_LIMIT_RAD) -> pin.Model:
+    """A Pinocchio chain of revolute-z joints from standard DH, rooted at base_link.
+
+    Joint i turns about z of DH frame i−1; the placement after it is Tz(d)·Tx(a)·Rx(α) (standard DH).
+    The first joint sits on ``base`` = base_link·Rz(π). Frames ``base_link``, ``base``, the ROS link
+    names (at the DH frames) and ``tool0`` (DH frame 6) are added. position_upper_rad: per joint [rad],
+    the lower limits are their negatives; inf for a joint without limit.
+    """
+    model = pin.Model()
+    model.name = "ur"
+    base_link_from_base = pin.SE3(pin.utils.rotate("z", math.pi), np.zeros(3))
+    model.addFrame(pin.Frame("base_link", 0, 0, pin.SE3.Identity(), pin.FrameType.FIXED_JOINT))
+    model.addFrame(pin.Frame("base", 0, 0, base_link_from_base, pin.FrameType.FIXED_JOINT))
+    parent, placement = 0, base_link_from_base
+    for i, (d, a, alpha) in enumerate(dh.rows()):
+        upper = position_upper_rad[i]
+        parent = model.addJoint(
+            parent,
+            pin.JointModelRZ(),
+            placement,
+            JOINT_NAMES[i],
+            np.zeros(1),  # max effort: kinematics only
+            np.full(1, 10.0),  # overwritten by the registry speed limits (urvel.robots.load)
+            np.full(1, -upper),
+            np.full(1, upper),
+        )
+        joint_frame = model.addJointFrame(parent, -1)
+        model.addFrame(pin.Frame(LINK_NAMES[i], parent, joint_frame, pin.SE3.Identity(), pin.FrameType.BODY))
+        placement = pin.SE3(pin.utils.rotate("x", alpha), np.array([a, 0.0, d]))  # Tz(d)·Tx(a)·Rx(α)
+    model.addFrame(pin.Frame("tool0", parent, model.nframes - 1, placement, pin.FrameType.OP_FRAME))
+    return model
