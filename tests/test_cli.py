@@ -30,7 +30,7 @@ def write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
 
 
 def test_run_writes_summary_and_resolved_scenario(tmp_path):
-    """`urvel run` writes summary.json with SPEC §6 keys and a scenario.yaml that loads back equal."""
+    """`urvel run` writes summary.json with the documented keys (docs/outputs.md) and a scenario.yaml that loads back equal."""
     path = write(tmp_path, GOOD)
     result = invoke("run", str(path), "--no-mcap", "--no-rrd", cwd=tmp_path)
     assert result.exit_code == 0, result.output

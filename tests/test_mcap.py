@@ -1,4 +1,4 @@
-"""The ROS 2 MCAP recording (SPEC §7), read back with independent tools: rosbags, mcap, mcap_ros2, rerun.
+"""The ROS 2 MCAP recording (docs/outputs.md), read back with independent tools: rosbags, mcap, mcap_ros2, rerun.
 
 Messages are decoded with rosbags' ROS 2 Humble type store (not the schemas in the file), and their
 bytes are compared with mcap_ros2's serializer fed the Humble message definitions.

@@ -62,7 +62,7 @@ def test_eseries_tool0_at_zero_matches_independent_dh(name):
 
 
 def test_ur3e_tool0_at_zero_matches_facts():
-    """UR3e tool0 in base_link at q = 0 is (0.45675, 0.22315, 0.0665) (FACTS.md)."""
+    """UR3e tool0 in base_link at q = 0 is (0.45675, 0.22315, 0.0665), as UR's DH table gives."""
     T = Kinematics(load_robot("ur3e")).pose(np.zeros(6))
     assert np.allclose(T[:3, 3], [0.45675, 0.22315, 0.0665], atol=1e-12)
 

@@ -1,4 +1,4 @@
-"""Sweeps (SPEC §5): expand axes into fully validated variant scenarios, then run them batched.
+"""Sweeps: expand axes into fully validated variant scenarios, then run them batched.
 
 An axis is a named list of values applied to the raw scenario mapping: ``lambda`` (controller.lambda),
 ``weights`` (``a:b`` sets K_position = a·I and K_orientation = b·I), or any dotted path. Every variant is

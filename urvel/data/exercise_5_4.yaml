@@ -1,4 +1,4 @@
-# Exercise 5.4: task-space velocity control of a UR3e (see ../shared/reference/exercise-5.4.txt).
+# Exercise 5.4: task-space velocity control of a UR3e (the course exercise on task-space control of a UR arm).
 # Three goal poses from joint configurations, the exercise's two singular configurations, K = I and
 # 0.5·I, λ = 0.05, the 0.7 rad/s safety limit, and a schedule that plays the dashboard's switches.
 name: exercise_5_4
