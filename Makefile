@@ -20,13 +20,15 @@ install: $(STAMP)  ## create .venv and install urvel with its test dependencies
 run: $(STAMP)  ## run the exercise scenario (configs/exercise_5_4.yaml)
 	$(BIN)/urvel run configs/exercise_5_4.yaml
 
-test: $(STAMP)  ## lint (ruff) and run the test suite
+test: $(STAMP)  ## lint (ruff), type-check (mypy) and run the test suite
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 	$(BIN)/pytest
 
-lint: $(STAMP)  ## ruff check and format check
+lint: $(STAMP)  ## ruff check, format check and type check (mypy)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 $(VENV)/.bench-installed: $(STAMP)
 	$(BIN)/pip install -q -e '.[dev,bench]'

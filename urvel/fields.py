@@ -35,22 +35,25 @@ SAFE_NAME = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_.-]{{0,{MAX_NAME_CHARS - 1}}}")
 FRAME_NAME = re.compile(rf"[A-Za-z_][A-Za-z0-9_]{{0,{MAX_NAME_CHARS - 1}}}")
 
 
-def real(ge: float | None = None, le: float | None = None, gt: float | None = None) -> Any:
-    """A strict finite float (an int is accepted, a bool or a string is not) within the given bounds."""
-    return Annotated[float, Strict(), Field(ge=ge, le=le, gt=gt)]
+def bounds(ge: float | None = None, le: float | None = None, gt: float | None = None) -> Any:
+    """``Annotated[float, Strict(), bounds(...)]``: a strict finite float (an int is accepted, a bool or a
+    string is not) within the bounds. Spelled out, not built by a function, so a type checker sees a float.
+    """
+    return Field(ge=ge, le=le, gt=gt)
 
 
-Real = real(-MAX_MAGNITUDE, MAX_MAGNITUDE)
-Positive = real(gt=0.0)  # [s]; dt and duration, bounded by the step count (urvel.models.Simulation)
-Lambda = real(0.0, MAX_LAMBDA)
-PositionCoordinate = real(-MAX_POSITION_M, MAX_POSITION_M)
-LambdaMax = real(le=MAX_LAMBDA, gt=0.0)
-SigmaThreshold = real(le=MAX_SIGMA, gt=0.0)
-Gain = real(le=MAX_GAIN_PER_S, gt=0.0)  # [1/s]
-Time = real(ge=0.0)  # [s]
-ToleranceM = real(le=MAX_TOLERANCE_M, gt=0.0)
-ToleranceRad = real(le=MAX_TOLERANCE_RAD, gt=0.0)
-JointSpeed = real(le=MAX_JOINT_SPEED_RAD_S, gt=0.0)
+Real = Annotated[float, Strict(), bounds(-MAX_MAGNITUDE, MAX_MAGNITUDE)]
+# [s]; dt and duration, bounded by the step count (urvel.models.Simulation)
+Positive = Annotated[float, Strict(), bounds(gt=0.0)]
+Lambda = Annotated[float, Strict(), bounds(0.0, MAX_LAMBDA)]
+PositionCoordinate = Annotated[float, Strict(), bounds(-MAX_POSITION_M, MAX_POSITION_M)]
+LambdaMax = Annotated[float, Strict(), bounds(le=MAX_LAMBDA, gt=0.0)]
+SigmaThreshold = Annotated[float, Strict(), bounds(le=MAX_SIGMA, gt=0.0)]
+Gain = Annotated[float, Strict(), bounds(le=MAX_GAIN_PER_S, gt=0.0)]  # [1/s]
+Time = Annotated[float, Strict(), bounds(ge=0.0)]  # [s]
+ToleranceM = Annotated[float, Strict(), bounds(le=MAX_TOLERANCE_M, gt=0.0)]
+ToleranceRad = Annotated[float, Strict(), bounds(le=MAX_TOLERANCE_RAD, gt=0.0)]
+JointSpeed = Annotated[float, Strict(), bounds(le=MAX_JOINT_SPEED_RAD_S, gt=0.0)]
 
 
 def _angle(value: object) -> float:
@@ -91,7 +94,7 @@ def by_shape(**tags: str) -> Any:
 
 # --- weights -------------------------------------------------------------------------------------------
 
-WeightEntry = real(-MAX_WEIGHT_PER_S, MAX_WEIGHT_PER_S)
+WeightEntry = Annotated[float, Strict(), bounds(-MAX_WEIGHT_PER_S, MAX_WEIGHT_PER_S)]
 _Diagonal = Annotated[list[WeightEntry], Field(min_length=3, max_length=3)]
 _Square = Annotated[list[_Diagonal], Field(min_length=3, max_length=3)]
 

@@ -55,7 +55,7 @@ class RobotSpec(Strict):
     base_frame: str = "base_link"
     tool_frame: str = "tool0"
     joint_velocity_limit: JointSpeedLimit | None = Field(
-        None, description="[rad/s] in (0, 100], one value or one per joint; default: the model's own"
+        default=None, description="[rad/s] in (0, 100], one value or one per joint; default: the model's own"
     )
     joint_position_limits: JointLimits | None = None  # [rad]; default: the model's own
 
@@ -92,8 +92,10 @@ class RobotSpec(Strict):
 
 
 class Simulation(Strict):
-    dt: Positive = Field(0.002, description="[s], > 0 and ≤ duration")
-    duration: Positive = Field(30.0, description=f"[s], > 0; duration / dt at most {MAX_STEPS:.0e} steps")
+    dt: Positive = Field(default=0.002, description="[s], > 0 and ≤ duration")
+    duration: Positive = Field(
+        default=30.0, description=f"[s], > 0; duration / dt at most {MAX_STEPS:.0e} steps"
+    )
     initial: Configuration = Field(
         default_factory=lambda: [0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0],
         description="[rad], each within ±100 rad, or the name of a singular entry or joints target",
@@ -114,8 +116,8 @@ class Simulation(Strict):
 
 
 class Adaptive(Strict):
-    lambda_max: LambdaMax = Field(0.1, description="λ at σ_min = 0, in (0, 10]")
-    sigma_threshold: SigmaThreshold = Field(0.05, description="σ below which λ rises, in (0, 10]")
+    lambda_max: LambdaMax = Field(default=0.1, description="λ at σ_min = 0, in (0, 10]")
+    sigma_threshold: SigmaThreshold = Field(default=0.05, description="σ below which λ rises, in (0, 10]")
 
 
 class AdaptiveDamping(Strict):
@@ -162,19 +164,23 @@ Damping = Annotated[
 
 class Controller(Strict):
     lambda_: Lambda = Field(
-        0.05, alias="lambda", description=f"damping λ in [0, {MAX_LAMBDA:g}]; 0 is undamped"
+        default=0.05, alias="lambda", description=f"damping λ in [0, {MAX_LAMBDA:g}]; 0 is undamped"
     )
     damping: Damping = "constant"
     weights: Weights = Field(default_factory=Weights)
     velocity_limit: Literal["clip", "scale"] = "clip"
-    reset_gain: Gain = Field(1.0, description="[1/s] in (0, 1000]: u = g·(q_reset − q) while reset is on")
-    reset_configuration: Joints | None = Field(None, description="[rad], each within ±100 rad; default q = 0")
+    reset_gain: Gain = Field(
+        default=1.0, description="[1/s] in (0, 1000]: u = g·(q_reset − q) while reset is on"
+    )
+    reset_configuration: Joints | None = Field(
+        default=None, description="[rad], each within ±100 rad; default q = 0"
+    )
 
 
 class Event(Strict):
     at: Time = Field(description="[s], in [0, duration)")
     target: str | None = None
-    lambda_: Lambda | None = Field(None, alias="lambda")
+    lambda_: Lambda | None = Field(default=None, alias="lambda")
     weights: Weights | None = None
     reset: StrictBool | None = None
 
@@ -186,12 +192,14 @@ class Event(Strict):
 
 
 class Tolerance(Strict):
-    position: ToleranceM = Field(1.0e-3, description="[m] in (0, 10]")
-    orientation: ToleranceRad = Field(1.0e-2, description="[rad] in (0, π]")
+    position: ToleranceM = Field(default=1.0e-3, description="[m] in (0, 10]")
+    orientation: ToleranceRad = Field(default=1.0e-2, description="[rad] in (0, π]")
 
 
 class Scenario(Strict):
-    name: str = Field("scenario", description="names the output folder: letters, digits, _ - ., at most 100")
+    name: str = Field(
+        default="scenario", description="names the output folder: letters, digits, _ - ., at most 100"
+    )
     robot: RobotSpec = Field(default_factory=RobotSpec)
     simulation: Simulation = Field(default_factory=Simulation)
     controller: Controller = Field(default_factory=Controller)
