@@ -147,6 +147,15 @@ def test_ur_description_ur3e_runs_with_its_continuous_wrist(tmp_path):
     assert wrist.get("type") == "continuous" and "lower" not in wrist.find("limit").attrib
 
 
+def test_check_of_a_urdf_named_after_a_registry_model(tmp_path):
+    """`urvel check` of a URDF file named ur3e.urdf prints its goals, exit 0: its reach needs no DH table."""
+    (tmp_path / "ur3e.urdf").write_text(ur3e_text())
+    write_scenario(tmp_path, "{urdf: ur3e.urdf}")
+    result = invoke("check", "s.yaml", cwd=tmp_path)
+    assert result.exit_code == 0 and result.exception is None, result.output
+    assert "t1" in result.stdout
+
+
 def test_ur_description_ur3e_matches_the_dh_model():
     """UR's ur3e URDF puts tool0 where the DH-built ur3e does, with the same Jacobian, to 1e-9 on random q."""
     urdf, dh = Kinematics(load_urdf_robot(UR3E_URDF)), Kinematics(load_robot("ur3e"))

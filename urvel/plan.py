@@ -81,6 +81,7 @@ def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:
     except ValueError as exc:  # FrameNotFound, or a base frame that is not fixed to the root
         key, _, what = str(exc).partition(": ")
         raise ScenarioError(file, key, what) from None
+    assert spec.urdf is not None  # RobotSpec holds a model or a URDF
     path = Path(spec.urdf) if Path(spec.urdf).is_absolute() else base_dir / spec.urdf
     if not path.is_file():
         raise ScenarioError(file, "robot.urdf", f"file not found: {path}")
@@ -173,7 +174,10 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
                     file, f"{section}.{name}", f"name {name!r} is already a frame of {robot.name}"
                 )
 
-    names, singular, joints, poses = [], [], [], []
+    names: list[str] = []
+    singular: list[bool] = []
+    joints: list[np.ndarray | None] = []  # None for a pose target
+    poses: list[np.ndarray] = []
     for name, target in scenario.targets.items():
         if isinstance(target, JointsTarget):
             q = _joints(target.joints, nv, file, f"targets.{name}.joints")
@@ -185,15 +189,23 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
         else:
             assert isinstance(target, MatrixTarget)
             q, pose = None, np.asarray(target.matrix, dtype=float)
-        names.append(name), singular.append(False), joints.append(q), poses.append(pose)
+        names.append(name)
+        singular.append(False)
+        joints.append(q)
+        poses.append(pose)
     for name, values in scenario.singular.items():
         q = _joints(values, nv, file, f"singular.{name}")
-        names.append(name), singular.append(True), joints.append(q), poses.append(kin.pose(q))
+        names.append(name)
+        singular.append(True)
+        joints.append(q)
+        poses.append(kin.pose(q))
     base_from_goal = np.asarray(poses)
 
     initial = scenario.simulation.initial
     if isinstance(initial, str):
-        q0 = joints[names.index(initial)].copy()
+        q_named = joints[names.index(initial)]
+        assert q_named is not None  # the scenario checks that initial names joints, not a pose
+        q0 = q_named.copy()
     else:
         q0 = _joints(initial, nv, file, "simulation.initial")
 

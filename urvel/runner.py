@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass
@@ -26,7 +26,7 @@ from urvel.recorders.base import commit, temp_path
 from urvel.recorders.summary import SummaryRecorder
 from urvel.scenario import dump
 from urvel.simulate import Simulator, group
-from urvel.streams import Chunk
+from urvel.streams import Chunk, Final
 
 __all__ = ["Outputs", "RunError", "RunResult", "run_plans", "write_scenario"]
 
@@ -142,7 +142,7 @@ def _run_batch(
             if writing is not None:
                 writing.result()
         wall = time.perf_counter() - start
-        finals = sim.final or [None] * len(plans)
+        finals: Sequence[Final | None] = sim.final or [None] * len(plans)
         results = []
         for p, r, run_sinks, s, final in zip(plans, runs, sinks, summaries, finals, strict=True):
             s.wall_time_s = wall / len(plans)

@@ -7,6 +7,7 @@ UTF-8 file, no duplicate keys, bounded aliases), every number anywhere in it mus
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -115,7 +116,7 @@ def apply_overrides(data: dict, overrides: list[str], file: str) -> dict:
     return data
 
 
-def load(path: Path, overrides: list[str] = ()) -> tuple[Scenario, dict]:
+def load(path: Path, overrides: Sequence[str] = ()) -> tuple[Scenario, dict]:
     """Load and validate a scenario file; return the model and the raw mapping it came from."""
     data = read_yaml(path)
     if isinstance(data, dict):

@@ -47,12 +47,14 @@ def run_table(summary: dict, out_dir: Path) -> None:
     m = Table(show_header=False, box=None, padding=(0, 2))
     rows: list[list[str]] = []  # [label, value]; a metric with run_join continues the row above
     for metric in run_rows():
+        label = metric.run_label
+        assert label is not None  # run_rows() keeps only the metrics with one
         value = format(summary[metric.key], metric.run_fmt) + (f" {metric.unit}" if metric.unit else "")
         if metric.run_join is not None and rows:
-            rows[-1][0] += metric.run_join + metric.run_label
+            rows[-1][0] += metric.run_join + label
             rows[-1][1] += metric.run_join + value
         else:
-            rows.append([metric.run_label, value])
+            rows.append([label, value])
     wall_s = summary["wall_time_s"]
     rows.append(["wall time", f"{wall_s:.2f} s ({summary['steps'] / max(wall_s, 1e-9):,.0f} steps/s)"])
     rows.append(["written to", str(out_dir)])
@@ -64,7 +66,8 @@ def run_table(summary: dict, out_dir: Path) -> None:
 def check_table(plan: Plan) -> None:
     """Each goal's pose; σ_min where it comes from a configuration; warnings for singular or far goals."""
     kin = Kinematics(plan.robot)
-    reach = robot_reach_m(plan.robot.name)
+    dh = plan.robot.dh  # None for an arm from a URDF file, even one named after a registry model
+    reach = None if dh is None else robot_reach_m(plan.robot.name)
     t = Table(
         title=f"{plan.scenario.name}: {plan.robot.name}, {plan.n_steps} steps of {plan.dt_s} s",
         title_justify="left",
@@ -82,7 +85,7 @@ def check_table(plan: Plan) -> None:
             warnings.append(
                 f"{name}: σ_min = {sigma_min:.2e} at its configuration ({note.split(']')[1][:-2]})"
             )
-        if reach is not None and np.linalg.norm(T[:3, 3] - [0, 0, plan.robot.dh.d1]) > reach:
+        if dh is not None and reach is not None and np.linalg.norm(T[:3, 3] - [0, 0, dh.d1]) > reach:
             note = "[red]beyond reach[/]"
             warnings.append(
                 f"{name}: {np.linalg.norm(T[:3, 3]):.3f} m from the base, beyond the reach {reach:.3f} m"
@@ -96,8 +99,8 @@ def check_table(plan: Plan) -> None:
         )
     console.print(t)
     for i, ev in enumerate(plan.scenario.schedule):
-        g = plan.goal_names.index(ev.target) if ev.target is not None else None
-        if g is not None and plan.goal_is_singular[g]:
+        goal = plan.goal_names.index(ev.target) if ev.target is not None else None
+        if goal is not None and plan.goal_is_singular[goal]:
             warnings.append(f"schedule.{i} at {ev.at} s aims at {ev.target}, a singular configuration")
     for w in warnings:
         console.print(f"[yellow]warning[/]: {w}")

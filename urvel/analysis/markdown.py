@@ -40,13 +40,16 @@ def _intro(study: Study) -> list[str]:
 def _results(study: Study) -> list[str]:
     """The metrics table, a row per variant, and the note that says what its columns mean."""
     shown = metrics.table()
-    header = ["variant", *(m.header for m in shown)]
+    header = ["variant"]
+    for m in shown:
+        assert m.header is not None  # table() keeps only the metrics with a header
+        header.append(m.header)
     body = [[variant(study, run), *(cell(m, run) for m in shown)] for run in study.runs]
     return ["## Results", "", _md_table(header, body), "", metrics.notes(), ""]
 
 
 def _reach_section(study: Study, segs: list[tuple[int, str]]) -> list[str]:
-    starts = {}
+    starts: dict[tuple[int, str], float] = {}  # [s] when each (segment number, target) began
     for run in study.runs:
         for k, seg in enumerate(run.segments, start=1):
             starts.setdefault((k, seg["target"]), seg["start_s"])

@@ -166,7 +166,12 @@ METRICS: tuple[Metric, ...] = (
 
 def columns() -> list[Metric]:
     """The metric columns of sweep.csv, in order."""
-    return sorted((m for m in METRICS if m.column is not None), key=lambda m: m.column)
+    return sorted((m for m in METRICS if m.column is not None), key=_column)
+
+
+def _column(m: Metric) -> int:
+    assert m.column is not None  # columns() sorts only the metrics that have one
+    return m.column
 
 
 def table(wide: bool = True) -> list[Metric]:
@@ -196,13 +201,20 @@ def folds() -> list[Metric]:
 
 def start(metrics: list[Metric]) -> dict[str, float | int]:
     """Each fold's value before the first chunk."""
-    return {m.key: _START[m.compute.op] for m in metrics}
+    return {m.key: _START[_fold(m).op] for m in metrics}
 
 
 def fold(totals: dict[str, float | int], metrics: list[Metric], chunk: Chunk) -> None:
     """Fold one chunk into ``totals`` (in place)."""
     for m in metrics:
-        totals[m.key] = _OPS[m.compute.op](totals[m.key], m.compute.of(chunk))
+        f = _fold(m)
+        totals[m.key] = _OPS[f.op](totals[m.key], f.of(chunk))
+
+
+def _fold(m: Metric) -> Fold:
+    """``m.compute``, of a metric from ``folds()``."""
+    assert isinstance(m.compute, Fold), m.key
+    return m.compute
 
 
 def values(run: RunState) -> dict[str, Any]:

@@ -80,7 +80,9 @@ def print_table(study: Study) -> None:
     t = Table(title=f"{study.folder}: {len(study.runs)} run(s)", title_justify="left")
     t.add_column("variant", justify="left")
     for m in shown:
-        t.add_column(m.short or m.header, justify="right")
+        title = m.short or m.header
+        assert title is not None  # table() keeps only the metrics with a header
+        t.add_column(title, justify="right")
     for run in study.runs:
         t.add_row(variant(study, run), *(cell(m, run, markup=True) for m in shown))
     console.print(t)

@@ -110,15 +110,15 @@ class SeriesRecorder:
         self.done.append(out)
         self.count.append(np.diff(np.append(starts, n)))
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        """Everything the file holds (also for tests)."""
+    def arrays(self) -> dict[str, np.ndarray | np.generic]:
+        """Everything the file holds (also for tests): the columns, then the run's scalars and names."""
         if len(self.pending):
             self._reduce(self.pending)
             self.pending = self.pending[:0]
         p = self.plan
         table = np.concatenate(self.done) if self.done else np.empty((0, len(COLUMNS)))
         count = np.concatenate(self.count) if self.count else np.empty(0)
-        cat = {}
+        cat: dict[str, np.ndarray | np.generic] = {}
         for i, col in enumerate(COLUMNS):
             v = table[:, i].copy()
             if col.reduce == "mean":
@@ -137,7 +137,8 @@ class SeriesRecorder:
     def close(self, final: Final | None) -> None:
         tmp = temp_path(self.path)
         with tmp.open("wb") as f:  # a file object: np.savez would otherwise append ".npz" to the temp name
-            np.savez_compressed(f, **self.arrays())
+            # numpy's stub lets **kwds fill allow_pickle: bool, so a dict of arrays "cannot" be passed
+            np.savez_compressed(f, **self.arrays())  # type: ignore[arg-type]
         commit(tmp, self.path)
 
     def abort(self) -> None:
