@@ -273,5 +273,6 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
         q_upper=q_upper,
         tolerance_m=scenario.tolerance.position,
         tolerance_rad=scenario.tolerance.orientation,
-        robot_description=urdf_with_limits(robot.urdf_text, robot.joint_names, q_lower, q_upper, v_max),
+        # urdf_with_limits takes arrays, but says Sequence[float]: drop this ignore when it says so
+        robot_description=urdf_with_limits(robot.urdf_text, robot.joint_names, q_lower, q_upper, v_max),  # type: ignore[arg-type]
     )
