@@ -38,4 +38,4 @@ bench: $(VENV)/.bench-installed  ## speed and memory benchmark, with the peer li
 	$(BIN)/python tests/bench/bench.py
 
 clean:  ## remove the virtual environment and caches
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache
