@@ -101,12 +101,17 @@ def test_after_kill_9_the_old_run_stays_and_the_next_run_removes_the_leftovers(t
 
 @pytest.mark.parametrize(
     "signum, loaded",
-    [(signal.SIGINT, "_multiarray_umath"), (signal.SIGINT, "pinocchio_pywrap"), (signal.SIGTERM, "numba")],
-    ids=["SIGINT-numpy", "SIGINT-pinocchio", "SIGTERM-numba"],
+    # numba is no marker: with the lazy imports it loads just before a tiny run ends, too late to test.
+    [
+        (signal.SIGINT, "_multiarray_umath"),
+        (signal.SIGINT, "pinocchio_pywrap"),
+        (signal.SIGTERM, "pinocchio_pywrap"),
+    ],
+    ids=["SIGINT-numpy", "SIGINT-pinocchio", "SIGTERM-pinocchio"],
 )
 def test_a_stop_during_start_up_is_one_line_and_writes_nothing(tiny, tmp_path, signum, loaded):
-    """A signal while urvel starts (once it has loaded numpy, pinocchio or numba: its imports, before
-    the run): exit 128+N, the one line `interrupted`, no traceback, nothing written."""
+    """A signal while urvel starts (once it has loaded numpy or pinocchio: its imports, before the
+    run): exit 128+N, the one line `interrupted`, no traceback, nothing written."""
     proc = urvel("run", str(tiny), "--out", str(tmp_path / "run"), cwd=tmp_path)
     maps = Path(f"/proc/{proc.pid}/maps")
     wait_for(lambda: proc.poll() is not None or loaded in maps.read_text(), what=f"{loaded} to load")
