@@ -1,4 +1,4 @@
-"""Forward kinematics and the tool frame Jacobian; Pinocchio is imported only here and by the model builders.
+"""Forward kinematics and the tool frame Jacobian (rotation conversions: ``urvel.rotations``).
 
 Every pose is ``base_from_tool``: the tool frame in the robot's base frame (base_link for every UR). The
 Jacobian is Pinocchio's frame Jacobian in ``LOCAL_WORLD_ALIGNED``: rows [v; ω], the linear velocity of
@@ -15,6 +15,14 @@ import numpy as np
 import pinocchio as pin
 
 from urvel.robots import Robot
+from urvel.rotations import (  # noqa: F401  their home is urvel.rotations; kept importable from here
+    log3,
+    matrix_about,
+    matrix_from_axis_angle,
+    matrix_from_quat_wxyz,
+    matrix_from_rpy,
+    quat_wxyz_from_matrix,
+)
 
 # Pinocchio's 1-DoF revolute joint models: about x, y, z, an unaligned axis, and their unbounded forms.
 _REVOLUTE = re.compile(r"JointModel(R[XYZ]|RUB[XYZ]|RevoluteUnaligned|RevoluteUnboundedUnaligned)$")
@@ -92,34 +100,3 @@ class Kinematics:
         J, xyzquat = np.empty((6, self.model.nv)), np.empty(7)
         self.update(np.asarray(q, dtype=float), J, xyzquat)
         return J
-
-
-def quat_wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion [w, x, y, z] of a rotation matrix."""
-    x, y, z, w = pin.Quaternion(np.asarray(R, dtype=float)).normalized().coeffs()
-    return np.array([w, x, y, z])
-
-
-def matrix_from_quat_wxyz(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = (float(c) for c in quat)
-    return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
-
-
-def matrix_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """ROS fixed axes: R = Rz(yaw)·Ry(pitch)·Rx(roll)."""
-    return pin.rpy.rpyToMatrix(roll, pitch, yaw)
-
-
-def matrix_from_axis_angle(axis: np.ndarray, angle_rad: float) -> np.ndarray:
-    axis = np.asarray(axis, dtype=float)
-    return pin.exp3(axis / np.linalg.norm(axis) * angle_rad)
-
-
-def matrix_about(axis: str, angle_rad: float) -> np.ndarray:
-    """An elementary rotation about x, y or z (the exercise's trotm)."""
-    return pin.utils.rotate(axis, angle_rad)
-
-
-def log3(R: np.ndarray) -> np.ndarray:
-    """The rotation vector of R [rad]."""
-    return pin.log3(np.asarray(R, dtype=float))

@@ -12,15 +12,15 @@ from pathlib import Path
 
 import numpy as np
 
-from urvel.kinematics import (
-    Kinematics,
+from urvel.kinematics import Kinematics
+from urvel.robots import FrameNotFound, Robot, load_robot, load_urdf_robot
+from urvel.rotations import (
     matrix_about,
     matrix_from_axis_angle,
     matrix_from_quat_wxyz,
     matrix_from_rpy,
     quat_wxyz_from_matrix,
 )
-from urvel.robots import FrameNotFound, Robot, load_robot, load_urdf_robot
 from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Scenario, ScenarioError, Weights
 from urvel.urdf_model import urdf_with_limits
 

@@ -12,6 +12,7 @@ from urvel.control import manipulability
 from urvel.kinematics import Kinematics
 from urvel.plan import Plan
 from urvel.robots import REGISTRY, load_robot
+from urvel.rotations import rpy_from_matrix
 
 console = Console()
 NEAR_SINGULAR_SIGMA = 0.02  # σ_min below this at a goal configuration earns a warning
@@ -90,7 +91,7 @@ def check_table(plan: Plan) -> None:
         t.add_row(
             name,
             " ".join(f"{v:+.4f}" for v in T[:3, 3]),
-            " ".join(f"{v:+.4f}" for v in _rpy(T[:3, :3])),
+            " ".join(f"{v:+.4f}" for v in rpy_from_matrix(T[:3, :3])),
             "–" if sigma_min is None else f"{sigma_min:.3e}",
             note,
         )
@@ -103,12 +104,6 @@ def check_table(plan: Plan) -> None:
         console.print(f"[yellow]warning[/]: {w}")
     if not warnings:
         console.print("ok: no singular or unreachable targets")
-
-
-def _rpy(R: np.ndarray) -> np.ndarray:
-    from pinocchio.rpy import matrixToRpy
-
-    return matrixToRpy(R)
 
 
 def robot_reach_m(name: str) -> float | None:
