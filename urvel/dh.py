@@ -1,7 +1,9 @@
 """The UR arms as Universal Robots describe them: standard DH tables, ROS names, a Pinocchio chain.
 
 ``build_dh_model`` and ``urdf.dh_urdf`` give the same kinematics from the same table: Pinocchio's model
-for the loop, a URDF for the recordings.
+for the loop, a URDF for the recordings. The model's frames are laid out as Pinocchio's URDF parser lays
+out those of the generated URDF (a BODY frame per link, a FIXED_JOINT frame per fixed joint, each naming
+its parent frame), so ``urvel.chain`` reads both kinds of model the same way.
 """
 
 from __future__ import annotations
@@ -29,6 +31,9 @@ LINK_NAMES = (
     "wrist_2_link",
     "wrist_3_link",
 )
+# The generated URDF's fixed joints: base_link → base, and wrist_3_link → tool0.
+BASE_JOINT = "base_link-base_fixed_joint"
+TOOL_JOINT = "wrist_3_link-tool0_fixed_joint"
 DH_ALPHA_RAD = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 
 
@@ -58,15 +63,15 @@ def build_dh_model(dh: DH, position_upper_rad: tuple[float, ...] = POSITION_LIMI
     """A Pinocchio chain of revolute-z joints from standard DH, rooted at base_link.
 
     Joint i turns about z of DH frame i−1; the placement after it is Tz(d)·Tx(a)·Rx(α) (standard DH).
-    The first joint sits on ``base`` = base_link·Rz(π). Frames ``base_link``, ``base``, the ROS link
-    names (at the DH frames) and ``tool0`` (DH frame 6) are added. position_upper_rad: per joint [rad],
+    The first joint sits on ``base`` = base_link·Rz(π). Link frames ``base_link``, ``base``, the ROS link
+    names (at the DH frames) and ``tool0`` (DH frame 6) are added, with the fixed joints between them. position_upper_rad: per joint [rad],
     the lower limits are their negatives; inf for a joint without limit.
     """
     model = pin.Model()
     model.name = "ur"
     base_link_from_base = pin.SE3(pin.utils.rotate("z", math.pi), np.zeros(3))
-    model.addFrame(pin.Frame("base_link", 0, 0, pin.SE3.Identity(), pin.FrameType.FIXED_JOINT))
-    model.addFrame(pin.Frame("base", 0, 0, base_link_from_base, pin.FrameType.FIXED_JOINT))
+    link = model.addBodyFrame("base_link", 0, pin.SE3.Identity(), 0)
+    link = _add_fixed(model, BASE_JOINT, "base", 0, link, base_link_from_base)
     parent, placement = 0, base_link_from_base
     for i, (d, a, alpha) in enumerate(dh.rows()):
         upper = position_upper_rad[i]
@@ -80,8 +85,17 @@ def build_dh_model(dh: DH, position_upper_rad: tuple[float, ...] = POSITION_LIMI
             np.full(1, -upper),
             np.full(1, upper),
         )
-        joint_frame = model.addJointFrame(parent, -1)
-        model.addFrame(pin.Frame(LINK_NAMES[i], parent, joint_frame, pin.SE3.Identity(), pin.FrameType.BODY))
+        joint_frame = model.addJointFrame(parent, link)
+        link = model.addBodyFrame(LINK_NAMES[i], parent, pin.SE3.Identity(), joint_frame)
         placement = pin.SE3(pin.utils.rotate("x", alpha), np.array([a, 0.0, d]))  # Tz(d)·Tx(a)·Rx(α)
-    model.addFrame(pin.Frame("tool0", parent, model.nframes - 1, placement, pin.FrameType.OP_FRAME))
+    _add_fixed(model, TOOL_JOINT, "tool0", parent, link, placement)
     return model
+
+
+def _add_fixed(
+    model: pin.Model, joint: str, child: str, parent_joint: int, parent_link: int, placement
+) -> int:
+    """A fixed joint's frame and its child link's frame, both at ``placement`` in ``parent_joint``; the
+    child's frame id."""
+    frame = model.addFrame(pin.Frame(joint, parent_joint, parent_link, placement, pin.FrameType.FIXED_JOINT))
+    return model.addBodyFrame(child, parent_joint, placement, frame)

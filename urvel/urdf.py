@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from urvel.dh import DH, JOINT_NAMES, LINK_NAMES
+from urvel.dh import BASE_JOINT, DH, JOINT_NAMES, LINK_NAMES, TOOL_JOINT
 
 _GRAY = ("urvel_gray", "0.78 0.79 0.81 1")
 _BLUE = ("urvel_blue", "0.20 0.45 0.78 1")
@@ -87,7 +87,7 @@ def dh_urdf(
             _cylinder(1.25 * radius, 0.5 * dh.d1, (0.0, 0.0, 0.25 * dh.d1), (0.0, 0.0, 0.0), _DARK),
         ),
         _link("base"),
-        '  <joint name="base_link-base_fixed_joint" type="fixed">\n'
+        f'  <joint name="{BASE_JOINT}" type="fixed">\n'
         f'    <origin xyz="0 0 0" rpy="0 0 {_num(math.pi)}"/>\n'
         '    <parent link="base_link"/>\n    <child link="base"/>\n  </joint>\n',
     ]
@@ -110,7 +110,7 @@ def dh_urdf(
         origin_xyz, origin_rpy = (a, 0.0, d), (alpha, 0.0, 0.0)  # Tz(d)·Tx(a)·Rx(α)
     parts.append(_link("tool0"))
     parts.append(
-        '  <joint name="wrist_3_link-tool0_fixed_joint" type="fixed">\n'
+        f'  <joint name="{TOOL_JOINT}" type="fixed">\n'
         f'    <origin xyz="{_vec(*origin_xyz)}" rpy="{_vec(*origin_rpy)}"/>\n'
         f'    <parent link="{parent}"/>\n    <child link="tool0"/>\n  </joint>\n'
     )
