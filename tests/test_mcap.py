@@ -1,4 +1,4 @@
-"""The ROS 2 MCAP recording (SPEC §7), read back with independent tools: rosbags, mcap, mcap_ros2, rerun.
+"""The ROS 2 MCAP recording (docs/outputs.md), read back with independent tools: rosbags, mcap, mcap_ros2, rerun.
 
 Messages are decoded with rosbags' ROS 2 Humble type store (not the schemas in the file), and their
 bytes are compared with mcap_ros2's serializer fed the Humble message definitions.
@@ -115,7 +115,7 @@ def _xyzw(q) -> list[float]:
 
 
 def test_every_topic_has_its_type(rec):
-    """Every §7 topic is in the file with its ROS 2 type, and nothing else is."""
+    """Every topic of docs/outputs.md is in the file with its ROS 2 type, and nothing else is."""
     assert rec.types == EXPECTED_TOPICS
 
 

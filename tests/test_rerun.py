@@ -14,19 +14,19 @@ import pytest
 import rerun as rr
 from helpers import rerun_cli
 
+from urvel.chain import chain_of
 from urvel.plan import Plan, build_plan
 from urvel.recorders.base import temp_path
-from urvel.recorders.links import matrix_from_xyz_quat, parse_urdf
-from urvel.recorders.rerun import (
+from urvel.recorders.rerun.layout import series_colors, series_names
+from urvel.recorders.rerun.recorder import (
     ELLIPSOID_SCALE_M,
     RerunRecorder,
     manipulability_ellipsoid,
     recording_id,
-    series_colors,
-    series_names,
     view,
 )
 from urvel.robots import ur_description_dir
+from urvel.rotations import homogeneous, matrices_from_quat_wxyz, wxyz_from_xyzw
 from urvel.scenario import validate
 from urvel.simulate import Simulation
 from urvel.streams import Chunk, concat
@@ -186,6 +186,11 @@ def test_tool_transform_is_the_simulated_tool_pose(recorded):
     assert {p[0] for p in parent} == {recorded.plan.robot.base_frame}
 
 
+def _homogeneous_xyzw(xyz, quat_xyzw) -> np.ndarray:
+    """A 4x4 matrix from a translation and a quaternion in Rerun's [x, y, z, w] order."""
+    return homogeneous(np.asarray(xyz, dtype=float), wxyz_from_xyzw(np.asarray(quat_xyzw, dtype=float)))
+
+
 def root_from(frames: dict[str, tuple[str, np.ndarray]], frame: str) -> np.ndarray:
     """root_from_frame, composed up a {child: (parent, parent_from_child)} tree."""
     T = np.eye(4)
@@ -199,9 +204,9 @@ def test_animated_robot_ends_at_the_simulated_tool(recorded):
     """Composing the file's own transforms (fixed joints, then each joint's column at step k) from the
     base frame to tool0 lands on the simulated tool pose: the drawn robot is where the simulation was."""
     path, robot = recorded.path, recorded.plan.robot
-    tree = parse_urdf(robot.urdf_text)
+    chain = chain_of(robot.model)
     fixed: dict[str, tuple[str, np.ndarray]] = {}
-    for j in tree.fixed:
+    for j in chain.fixed:
         entity = f"/transforms/fixed/{j.name}"
         (child,), (parent,) = (
             static_value(path, entity, f"Transform3D:{c}") for c in ("child_frame", "parent_frame")
@@ -209,9 +214,9 @@ def test_animated_robot_ends_at_the_simulated_tool(recorded):
         (xyz,), (quat,) = (
             static_value(path, entity, f"Transform3D:{c}") for c in ("translation", "quaternion")
         )
-        fixed[child] = (parent, matrix_from_xyz_quat(np.array(xyz), np.array(quat)))
+        fixed[child] = (parent, _homogeneous_xyzw(xyz, quat))
     moving = {}
-    for j in tree.moving:
+    for j in chain.moving:
         entity = f"/transforms/joints/{j.name}"
         steps, _ = column(path, entity, "Transform3D:translation")
         np.testing.assert_array_equal(steps, recorded.run.step)
@@ -222,12 +227,12 @@ def test_animated_robot_ends_at_the_simulated_tool(recorded):
     for k in (0, 137, recorded.plan.n_steps - 1):
         frames = dict(fixed)
         for m in moving.values():
-            T = matrix_from_xyz_quat(np.array(m["translation"][k][0]), np.array(m["quaternion"][k][0]))
+            T = _homogeneous_xyzw(m["translation"][k][0], m["quaternion"][k][0])
             frames[m["child_frame"][k][0]] = (m["parent_frame"][k][0], T)
         base_from_tool = np.linalg.inv(root_from(frames, robot.base_frame)) @ root_from(
             frames, robot.tool_frame
         )
-        expected = matrix_from_xyz_quat(recorded.run.tool_xyzquat[k, :3], recorded.run.tool_xyzquat[k, 3:])
+        expected = _homogeneous_xyzw(recorded.run.tool_xyzquat[k, :3], recorded.run.tool_xyzquat[k, 3:])
         np.testing.assert_allclose(base_from_tool, expected, atol=2e-6)
 
 
@@ -240,7 +245,7 @@ def test_goal_frames_are_labelled_at_their_poses(recorded):
         xyz = static_value(recorded.path, entity, "Transform3D:translation")[0]
         np.testing.assert_allclose(xyz, T[:3, 3], atol=1e-6)
         quat = np.array(static_value(recorded.path, entity, "Transform3D:quaternion")[0])
-        np.testing.assert_allclose(matrix_from_xyz_quat(xyz, quat)[:3, :3], T[:3, :3], atol=1e-6)
+        np.testing.assert_allclose(_homogeneous_xyzw(xyz, quat)[:3, :3], T[:3, :3], atol=1e-6)
         assert static_value(recorded.path, entity, "TransformAxes3D:axis_length")
     assert {"/targets/t1", "/targets/t2", "/singular/singular_1"} <= entities(recorded.path)
 
@@ -294,7 +299,7 @@ def test_ellipsoid_axes_and_sizes_are_the_svd_of_Jp(ur5):
     quat, sigma = manipulability_ellipsoid(J)
     U, s, _ = np.linalg.svd(J[:, :3, :])
     np.testing.assert_allclose(sigma[:, ::-1], s, rtol=1e-9, atol=1e-12)
-    R = matrix_from_xyz_quat(np.zeros((len(J), 3)), quat)[:, :3, :3]
+    R = matrices_from_quat_wxyz(quat)
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-9)
     cosines = np.abs(np.einsum("nia,nia->na", R[:, :, ::-1], U))  # columns, largest σ first
     np.testing.assert_allclose(cosines, 1.0, atol=1e-6)
@@ -365,6 +370,7 @@ def test_view_runs_this_environments_rerun_viewer(monkeypatch, tmp_path):
 
 
 def test_each_plotted_line_has_its_own_colour_and_a_joint_keeps_it_across_plots():
+    """Lines sharing a plot have distinct colours, and a joint has one colour in q, qd and u."""
     joints = [f"joint_{i}" for i in range(6)]
     names, colors = series_names(joints), series_colors(joints)
     assert names.keys() == colors.keys()

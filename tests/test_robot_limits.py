@@ -14,8 +14,8 @@ from robot_files import START, TARGET, robot_description, urdf_joints, write_sce
 
 from urvel.kinematics import Kinematics
 from urvel.plan import build_plan
-from urvel.recorders.links import parse_urdf
 from urvel.robots import load_robot
+from urvel.rotations import matrix_from_rpy
 from urvel.scenario import validate
 
 rng = np.random.default_rng(8)
@@ -89,8 +89,10 @@ def test_builtin_model_honours_base_and_tool_frames():
     plan = build_plan(validate(data, "t.yaml"))
     assert plan.robot.base_frame == "base" and plan.robot.tool_frame == "wrist_3_link"
     default, kin = Kinematics(load_robot("ur5")), Kinematics(plan.robot)
-    (tip,) = [j for j in parse_urdf(plan.robot.urdf_text).fixed if j.child == "tool0"]
-    tool0_in_wrist = tip.parent_from_child_at_zero  # from our own URDF parser, not Pinocchio
+    origin = urdf_joints(plan.robot.urdf_text)["wrist_3_link-tool0_fixed_joint"].find("origin")
+    tool0_in_wrist = np.eye(4)  # from the URDF text, not Pinocchio's model
+    tool0_in_wrist[:3, :3] = matrix_from_rpy(*(float(v) for v in origin.get("rpy").split()))
+    tool0_in_wrist[:3, 3] = [float(v) for v in origin.get("xyz").split()]
     base_from_base_link = np.diag([-1.0, -1.0, 1.0, 1.0])  # Rz(π)⁻¹
     for q in rng.uniform(-math.pi, math.pi, (20, 6)):
         expected = base_from_base_link @ default.pose(q) @ np.linalg.inv(tool0_in_wrist)
@@ -101,7 +103,7 @@ def test_builtin_model_honours_base_and_tool_frames():
     ("robot", "what"),
     [
         ("{model: ur3e, base_frame: shoulder_link}", "robot.base_frame: 'shoulder_link' moves with the joints; it must be fixed to the root"),
-        ("{model: ur3e, tool_frame: flange}", "robot.tool_frame: unknown frame 'flange' (known: base_link, base, "),
+        ("{model: ur3e, tool_frame: flange}", "robot.tool_frame: unknown frame 'flange' (known: base_link, base_link-base_fixed_joint, base, "),
     ],
 )  # fmt: skip
 def test_builtin_model_refuses_bad_frames(tmp_path, robot, what):

@@ -25,9 +25,9 @@ import numpy as np
 import pinocchio as pin
 
 from urvel.dh import DH, JOINT_NAMES, LINK_NAMES, POSITION_LIMIT_RAD, build_dh_model
-from urvel.recorders.links import parse_urdf
 from urvel.urdf_check import check_urdf, read_urdf_text
 from urvel.urdf_model import model_from_urdf
+from urvel.urdf_xml import parse_urdf
 
 
 class UnknownRobot(ValueError):

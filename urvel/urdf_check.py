@@ -1,6 +1,6 @@
 """Validate a URDF before anything is built from it: the XML, every number, and the link tree.
 
-A URDF reaches Pinocchio (urdfdom, C++) and our own parser (``recorders/links.py``) only after this
+A URDF reaches Pinocchio (urdfdom, C++) and urvel's XML reader (``urdf_xml``) only after this
 check, so that a bad file is one line of input error at plan building, never a C++ message on stderr
 or a failure mid-run. What is refused:
 
@@ -18,7 +18,7 @@ import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from urvel.recorders.links import MOVING_TYPES, LinkTree, parse_urdf, safe_xml
+from urvel.urdf_xml import MOVING_TYPES, UrdfDocument, parse_urdf, safe_xml
 
 MAX_ABS = 1.0e3  # [m], [rad], [rad/s], [m/s]: far beyond any arm, small enough for exact arithmetic
 MAX_ABS_DYNAMICS = 1.0e9  # efforts, masses and inertias: urvel does not use them, but they must be numbers
@@ -45,8 +45,9 @@ def read_urdf_text(path: Path) -> str:
         raise UrdfError(f"cannot read: {exc.strerror or exc}") from None
 
 
-def check_urdf(text: str) -> LinkTree:
-    """Check URDF text (see the module docstring) and return its tree; raise UrdfError naming the fault."""
+def check_urdf(text: str) -> UrdfDocument:
+    """Check URDF text (see the module docstring) and return what urvel reads from its XML; raise
+    UrdfError naming the fault."""
     try:
         robot = safe_xml(text)
     except ValueError as exc:
@@ -70,7 +71,7 @@ def check_urdf(text: str) -> LinkTree:
         raise UrdfError("no moving joint: nothing to control")
     try:
         return parse_urdf(text)
-    except ValueError as exc:  # our parser must agree with the checks above
+    except ValueError as exc:  # the reader must agree with the checks above
         raise UrdfError(str(exc)) from None
 
 

@@ -22,7 +22,7 @@ from contextlib import contextmanager
 import numpy as np
 import pinocchio as pin
 
-from urvel.recorders.links import safe_xml
+from urvel.urdf_xml import safe_xml
 
 
 class UrdfModelError(ValueError):

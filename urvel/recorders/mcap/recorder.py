@@ -1,0 +1,171 @@
+"""Writes a run as a ROS 2 MCAP file (profile ``ros2``, every channel CDR with a ``ros2msg`` schema; the
+topics are in ``topics.py`` and docs/outputs.md).
+
+Speed is the design constraint: mcap_ros2's encoder costs 20–60 µs per message in Python, and a step
+has nine messages. Every per-step message has a fixed size (the joint names, frame names and array
+lengths never change within a run), so each is encoded once as a template with named slots. A chunk of n
+steps is then an (n, bytes per step) uint8 array: the step template tiled n times, each slot written as
+one numpy column assignment. Everything here is derived from ``topics.TOPICS``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import urvel
+from urvel.plan import Plan
+from urvel.recorders.base import commit, discard, temp_path
+from urvel.recorders.mcap.cdr import CdrWriter
+from urvel.recorders.mcap.container import MESSAGE_PREFIX, MESSAGE_SEQUENCE_OFFSET, McapFile, message_record
+from urvel.recorders.mcap.msgdefs import MSGDEFS, QOS_LATCHED
+from urvel.recorders.mcap.topics import TOPICS, Scene, Topic
+from urvel.streams import Chunk, Final
+
+_RECORD = np.dtype([("seq", "<u4"), ("log", "<u8"), ("pub", "<u8")])  # a Message record's variable part
+_STAMP = np.dtype([("sec", "<i4"), ("nanosec", "<u4")])  # builtin_interfaces/Time
+
+
+@dataclass(frozen=True)
+class _Message:
+    """One per-step message in the step template: its topic, channel, where its record starts, its slots."""
+
+    topic: Topic
+    channel_id: int
+    record_offset: int  # in the step
+    slots: dict[str, list[int]]  # name → offsets in the step
+    widths: dict[str, int]  # name → bytes
+
+
+class McapRecorder:
+    """Writes ``path`` under a temp name, chunk by chunk; ``close`` finishes and renames it."""
+
+    chunk_bytes = 4 << 20  # target uncompressed MCAP chunk size
+
+    def __init__(self, plan: Plan, path: Path):
+        self.plan = plan
+        self.path = Path(path)
+        self._tmp = temp_path(self.path)
+        self._stream = open(self._tmp, "wb")  # closed in close() or abort()
+        self._steps = 0
+        try:
+            self._scene = Scene.of(plan)
+            self._file = McapFile(self._stream, "ros2", f"urvel/{urvel.__version__}")
+            types = dict.fromkeys(t.type for t in TOPICS)
+            schema = {kind: self._file.add_schema(kind, "ros2msg", MSGDEFS[kind].encode()) for kind in types}
+            self._channel = {
+                t.name: self._file.add_channel(
+                    t.name, "cdr", schema[t.type], {"offered_qos_profiles": QOS_LATCHED} if t.latched else {}
+                )
+                for t in TOPICS
+            }
+            self._write_latched()
+            self._build_template()
+        except BaseException:
+            self.abort()
+            raise
+
+    def _write_latched(self) -> None:
+        """The latched messages, once at t = 0, in one chunk."""
+        records, index, pos = [], {}, 0
+        for topic in TOPICS:
+            if topic.latched:
+                w = CdrWriter()
+                topic.encode(w, self._scene)
+                channel = self._channel[topic.name]
+                records.append(message_record(channel, bytes(w.buf)))
+                index[channel] = (np.array([0]), np.array([pos]))
+                pos += len(records[-1])
+        self._file.add_chunk(b"".join(records), index)
+
+    def _build_template(self) -> None:
+        """Encode one step of every per-step topic with zeros; remember where its slots are."""
+        template, messages, pos = bytearray(), [], 0
+        for topic in TOPICS:
+            if topic.latched:
+                continue
+            w = CdrWriter()
+            topic.encode(w, self._scene)
+            channel = self._channel[topic.name]
+            record = message_record(channel, bytes(w.buf))
+            body = pos + MESSAGE_PREFIX.size
+            slots = {name: [body + o for o in offsets] for name, offsets in w.slots.items()}
+            slots["record"] = [pos + MESSAGE_SEQUENCE_OFFSET]
+            widths = {**w.widths, "record": _RECORD.itemsize}
+            messages.append(_Message(topic, channel, pos, slots, widths))
+            template += record
+            pos += len(record)
+        self._template = np.frombuffer(bytes(template), dtype=np.uint8)
+        self._messages = messages
+
+    def write(self, chunk: Chunk) -> None:
+        """Encode the chunk's steps and write them as one or more MCAP chunks."""
+        n = len(chunk)
+        if n == 0:
+            return
+        per_chunk = max(1, self.chunk_bytes // len(self._template))
+        for a in range(0, n, per_chunk):
+            self._write_steps(_rows(chunk, a, min(n, a + per_chunk)))
+        self._steps += n
+
+    def _write_steps(self, c: Chunk) -> None:
+        n, L = len(c), len(self._template)
+        t = np.ascontiguousarray(c.t_ns, dtype=np.int64)
+        record = np.empty(n, dtype=_RECORD)
+        record["seq"], record["log"], record["pub"] = c.step, t, t
+        stamp = np.empty(n, dtype=_STAMP)
+        stamp["sec"], stamp["nanosec"] = np.divmod(t, 1_000_000_000)
+        shared = {
+            "record": record.view(np.uint8).reshape(n, -1),
+            "stamp": stamp.view(np.uint8).reshape(n, -1),
+        }
+
+        buf = np.empty((n, L), dtype=np.uint8)
+        buf[:] = self._template
+        for m in self._messages:
+            values = m.topic.fill(self._scene, c)
+            for name, offsets in m.slots.items():
+                data = shared.get(name)
+                if data is None:
+                    data = np.ascontiguousarray(values[name], dtype="<f8").reshape(n, -1).view(np.uint8)
+                if data.shape[1] != m.widths[name]:
+                    raise ValueError(
+                        f"{m.topic.name}: slot {name!r} is {m.widths[name]} bytes, its fill gives {data.shape[1]}"
+                    )
+                for o in offsets:
+                    buf[:, o : o + data.shape[1]] = data
+
+        rows = np.arange(n, dtype=np.uint64) * np.uint64(L)
+        index = {m.channel_id: (t, rows + np.uint64(m.record_offset)) for m in self._messages}
+        self._file.add_chunk(buf, index)
+
+    def close(self, final: Final | None) -> None:
+        """Finish the file (also for an interrupted run, ``final`` None) and move it to its final name."""
+        from urvel.scenario import dump
+
+        self._file.add_metadata(
+            "urvel",
+            {
+                "scenario": dump(self.plan.scenario),
+                "version": urvel.__version__,
+                "steps": str(self._steps),
+                "complete": "true" if final is not None else "false",
+            },
+        )
+        self._file.finish()
+        self._stream.close()
+        commit(self._tmp, self.path)
+
+    def abort(self) -> None:
+        """Drop the partial file."""
+        self._stream.close()
+        discard(self._tmp)
+
+
+def _rows(c: Chunk, a: int, b: int) -> Chunk:
+    """Samples a … b−1 of a chunk (views)."""
+    if (a, b) == (0, len(c)):
+        return c
+    return Chunk(**{name: getattr(c, name)[a:b] for name in Chunk.__dataclass_fields__})
