@@ -76,10 +76,14 @@ class Chain:
         values = q[:, c.q_index]  # (n, J)
         axis, prismatic = c.axis, c.prismatic
         turn = quat_wxyz_from_axis_angle(axis, np.where(prismatic, 0.0, values))  # M_j(q)'s rotation
+        quat = quat_multiply(c.origin_quat, turn)
+        if c.child_at_origin and not prismatic.any():  # every UR arm: the translation is the origin's
+            return np.broadcast_to(c.origin_xyz, turn.shape[:-1] + (3,)).copy(), quat
         joint_from_child = quat_rotate(turn, np.broadcast_to(c.child_xyz, turn.shape[:-1] + (3,)))
         joint_from_child = joint_from_child + axis * np.where(prismatic, values, 0.0)[..., None]
         xyz = c.origin_xyz + quat_rotate(np.broadcast_to(c.origin_quat, turn.shape), joint_from_child)
-        quat = quat_multiply(quat_multiply(c.origin_quat, turn), c.child_quat)
+        if not c.child_at_origin:
+            quat = quat_multiply(quat, c.child_quat)
         return xyz, quat
 
     @cached_property
@@ -98,6 +102,10 @@ class Chain:
             origin_quat=stack("origin_quat_wxyz", 4),
             child_xyz=stack("child_at_xyz", 3),
             child_quat=stack("child_at_quat_wxyz", 4),
+            child_at_origin=all(
+                not j.child_at_xyz.any() and np.array_equal(j.child_at_quat_wxyz, [1.0, 0.0, 0.0, 0.0])
+                for j in m
+            ),
         )
 
 
@@ -116,41 +124,38 @@ def chain_of(model: pin.Model) -> Chain:
     if len(roots) != 1:
         raise ValueError(f"{model.name}: expected one link frame on the universe, found {roots}")
 
-    def joint(frame_id: int, kind: str, axis: np.ndarray, q_index: int) -> Joint:
+    def ends(frame_id: int, kind: str) -> tuple[str, str, pin.SE3, pin.SE3]:
+        """parent link, child link, origin (the joint frame in the parent), child_at (the child in it)."""
         f = frames[frame_id]
         parent, child = frames[f.parentFrame], frames[child_of.get(frame_id, 0)]
         if parent.type != body or child.type != body or child.parentJoint != f.parentJoint:
             raise ValueError(f"{model.name}: joint {f.name!r} does not join two link frames")
         if kind == "fixed":  # both link frames hang off the same Pinocchio joint
-            origin, at = parent.placement.inverse() * child.placement, pin.SE3.Identity()
-        else:
-            origin, at = parent.placement.inverse() * model.jointPlacements[f.parentJoint], child.placement
-        return Joint(
-            f.name,
-            kind,
-            parent.name,
-            child.name,
-            np.array(origin.translation),
-            quat_wxyz_from_matrices(origin.rotation),
-            np.array(at.translation),
-            quat_wxyz_from_matrices(at.rotation),
-            axis,
-            q_index,
-        )
+            return parent.name, child.name, parent.placement.inverse() * child.placement, pin.SE3.Identity()
+        origin = parent.placement.inverse() * model.jointPlacements[f.parentJoint]
+        return parent.name, child.name, origin, child.placement
 
-    moving = []
+    specs = []  # (name, kind, axis, q index, ends)
     for j in range(1, model.njoints):
         kind, axis = _kind_and_axis(model, j)
-        moving.append(
-            joint(model.getFrameId(model.names[j], pin.FrameType.JOINT), kind, axis, model.joints[j].idx_q)
+        frame = model.getFrameId(model.names[j], pin.FrameType.JOINT)
+        specs.append((model.names[j], kind, axis, model.joints[j].idx_q, ends(frame, kind)))
+    for i, f in enumerate(frames):
+        if i > 0 and f.type == pin.FrameType.FIXED_JOINT:
+            specs.append((f.name, "fixed", np.zeros(3), -1, ends(i, "fixed")))
+    # one batched conversion: per joint, its origin's and its child_at's rotation
+    quats = quat_wxyz_from_matrices(
+        np.array([[e[2].rotation, e[3].rotation] for *_, e in specs]).reshape(-1, 2, 3, 3)
+    )
+    joints = [
+        Joint(
+            name, kind, parent, child, np.array(o.translation), qo, np.array(a.translation), qa, axis, q_index
         )
-    fixed = [
-        joint(i, "fixed", np.zeros(3), -1)
-        for i, f in enumerate(frames)
-        if i > 0 and f.type == pin.FrameType.FIXED_JOINT
+        for (name, kind, axis, q_index, (parent, child, o, a)), (qo, qa) in zip(specs, quats, strict=True)
     ]
     links = tuple(f.name for f in frames if f.type == body)
-    return Chain(roots[0], links, tuple(moving), tuple(fixed))
+    moving = tuple(j for j in joints if j.kind != "fixed")
+    return Chain(roots[0], links, moving, tuple(j for j in joints if j.kind == "fixed"))
 
 
 def _kind_and_axis(model: pin.Model, j: int) -> tuple[str, np.ndarray]:

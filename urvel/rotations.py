@@ -62,14 +62,23 @@ def log3(R: np.ndarray) -> np.ndarray:
 # --- the two orders -----------------------------------------------------------------------------------
 
 
-def xyzw_from_wxyz(quat_wxyz: np.ndarray) -> np.ndarray:
-    """[x, y, z, w] from [w, x, y, z], over leading axes (a new array): for ROS, Rerun and XYZQUAT."""
-    return np.roll(quat_wxyz, -1, axis=-1)
+def xyzw_from_wxyz(quat_wxyz: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """[x, y, z, w] from [w, x, y, z], over leading axes: for ROS, Rerun and XYZQUAT.
+
+    out: where to write it (e.g. the last 4 columns of a pose array); a new array by default.
+    """
+    quat_wxyz = np.asarray(quat_wxyz, dtype=float)
+    out = np.empty_like(quat_wxyz) if out is None else out
+    out[..., :3], out[..., 3] = quat_wxyz[..., 1:], quat_wxyz[..., 0]
+    return out
 
 
 def wxyz_from_xyzw(quat_xyzw: np.ndarray) -> np.ndarray:
     """[w, x, y, z] from [x, y, z, w] (ROS, Rerun, Pinocchio's coeffs and XYZQUAT), over leading axes."""
-    return np.roll(quat_xyzw, 1, axis=-1)
+    quat_xyzw = np.asarray(quat_xyzw, dtype=float)
+    out = np.empty_like(quat_xyzw)
+    out[..., 0], out[..., 1:] = quat_xyzw[..., 3], quat_xyzw[..., :3]
+    return out
 
 
 # --- numpy, over leading axes -------------------------------------------------------------------------
