@@ -132,3 +132,13 @@ def test_a_multi_dof_joint_is_refused():
     model.addBodyFrame("link", joint, pin.SE3.Identity(), model.addJointFrame(joint, root))
     with pytest.raises(ValueError, match="'ball'.*not 1-DoF"):
         chain_of(model)
+
+
+def test_frames_not_hanging_from_links_are_refused():
+    """A joint frame that hangs from the universe instead of a link frame (no URDF layout): refused by name."""
+    model = pin.Model()
+    model.addBodyFrame("base", 0, pin.SE3.Identity(), 0)
+    joint = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "pan")
+    model.addBodyFrame("link", joint, pin.SE3.Identity(), model.addJointFrame(joint, 0))
+    with pytest.raises(ValueError, match="joint 'pan' does not join two link frames"):
+        chain_of(model)

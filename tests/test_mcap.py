@@ -23,6 +23,9 @@ import urvel
 from urvel.plan import build_plan
 from urvel.recorders.base import temp_path
 from urvel.recorders.mcap import McapRecorder
+from urvel.recorders.mcap.cdr import encode_float64_multi_array
+from urvel.recorders.mcap.msgdefs import QOS_LATCHED
+from urvel.recorders.mcap.topics import TOPICS, Topic
 from urvel.scenario import validate
 from urvel.simulate import Simulation, run_arrays
 
@@ -374,3 +377,53 @@ def test_abort_leaves_nothing(tmp_path):
     recorder.abort()
     assert not path.exists() and not temp_path(path).exists()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_channels_are_the_topic_table_in_order(rec):
+    """The file's channels are topics.TOPICS in table order; the latched ones carry the latched QoS."""
+    with open(rec.path, "rb") as f:
+        channels = sorted(make_reader(f).get_summary().channels.values(), key=lambda c: c.id)
+    assert [c.topic for c in channels] == [t.name for t in TOPICS]
+    for channel, topic in zip(channels, TOPICS, strict=True):
+        assert (channel.metadata.get("offered_qos_profiles") == QOS_LATCHED) == topic.latched
+
+
+def _run_with(topics, path: Path):
+    plan = _plan()
+    recorder = McapRecorder(plan, path, topics)
+    sim = Simulation([plan], chunk_steps=40)
+    for chunks in sim:
+        recorder.write(chunks[0])
+    recorder.close(sim.final[0])
+    return sim
+
+
+def test_one_table_entry_adds_a_topic(tmp_path):
+    """An extra Topic entry alone is a new channel, one message per step, holding what its fill gives."""
+    extra = Topic(
+        "/controller/position_error",
+        "std_msgs/msg/Float64MultiArray",
+        lambda w, s: encode_float64_multi_array(w, np.zeros(3)),
+        lambda s, c: {"data": c.e_pos},
+    )
+    path = tmp_path / "run.mcap"
+    _run_with((*TOPICS, extra), path)
+    with AnyReader([path]) as reader:
+        (conn,) = [c for c in reader.connections if c.topic == extra.name]
+        got = np.array(
+            [HUMBLE.deserialize_cdr(raw, conn.msgtype).data for _, _, raw in reader.messages([conn])]
+        )
+    (run,), _ = run_arrays([_plan()])
+    np.testing.assert_array_equal(got, run.e_pos)
+
+
+def test_a_fill_of_the_wrong_width_is_refused(tmp_path):
+    """A fill whose values do not match its template's slot raises, naming the topic and the slot."""
+    wrong = Topic(
+        "/wrong",
+        "std_msgs/msg/Float64MultiArray",
+        lambda w, s: encode_float64_multi_array(w, np.zeros(2)),
+        lambda s, c: {"data": c.e_pos},
+    )
+    with pytest.raises(ValueError, match="/wrong: slot 'data' is 16 bytes, its fill gives 24"):
+        _run_with((*TOPICS, wrong), tmp_path / "run.mcap")

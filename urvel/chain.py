@@ -128,7 +128,9 @@ def chain_of(model: pin.Model) -> Chain:
         """parent link, child link, origin (the joint frame in the parent), child_at (the child in it)."""
         f = frames[frame_id]
         parent, child = frames[f.parentFrame], frames[child_of.get(frame_id, 0)]
-        if parent.type != body or child.type != body or child.parentJoint != f.parentJoint:
+        parent_joint = f.parentJoint if kind == "fixed" else model.parents[f.parentJoint]
+        joins = parent.type == child.type == body and child.parentJoint == f.parentJoint
+        if not joins or parent.parentJoint != parent_joint:
             raise ValueError(f"{model.name}: joint {f.name!r} does not join two link frames")
         if kind == "fixed":  # both link frames hang off the same Pinocchio joint
             return parent.name, child.name, parent.placement.inverse() * child.placement, pin.SE3.Identity()

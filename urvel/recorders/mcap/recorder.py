@@ -40,12 +40,16 @@ class _Message:
 
 
 class McapRecorder:
-    """Writes ``path`` under a temp name, chunk by chunk; ``close`` finishes and renames it."""
+    """Writes ``path`` under a temp name, chunk by chunk; ``close`` finishes and renames it.
+
+    topics: the table to record (default: every topic of run.mcap).
+    """
 
     chunk_bytes = 4 << 20  # target uncompressed MCAP chunk size
 
-    def __init__(self, plan: Plan, path: Path):
+    def __init__(self, plan: Plan, path: Path, topics: tuple[Topic, ...] = TOPICS):
         self.plan = plan
+        self.topics = topics
         self.path = Path(path)
         self._tmp = temp_path(self.path)
         self._stream = open(self._tmp, "wb")  # closed in close() or abort()
@@ -53,13 +57,13 @@ class McapRecorder:
         try:
             self._scene = Scene.of(plan)
             self._file = McapFile(self._stream, "ros2", f"urvel/{urvel.__version__}")
-            types = dict.fromkeys(t.type for t in TOPICS)
+            types = dict.fromkeys(t.type for t in topics)
             schema = {kind: self._file.add_schema(kind, "ros2msg", MSGDEFS[kind].encode()) for kind in types}
             self._channel = {
                 t.name: self._file.add_channel(
                     t.name, "cdr", schema[t.type], {"offered_qos_profiles": QOS_LATCHED} if t.latched else {}
                 )
-                for t in TOPICS
+                for t in topics
             }
             self._write_latched()
             self._build_template()
@@ -70,7 +74,7 @@ class McapRecorder:
     def _write_latched(self) -> None:
         """The latched messages, once at t = 0, in one chunk."""
         records, index, pos = [], {}, 0
-        for topic in TOPICS:
+        for topic in self.topics:
             if topic.latched:
                 w = CdrWriter()
                 topic.encode(w, self._scene)
@@ -83,7 +87,7 @@ class McapRecorder:
     def _build_template(self) -> None:
         """Encode one step of every per-step topic with zeros; remember where its slots are."""
         template, messages, pos = bytearray(), [], 0
-        for topic in TOPICS:
+        for topic in self.topics:
             if topic.latched:
                 continue
             w = CdrWriter()
