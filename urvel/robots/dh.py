@@ -1,7 +1,10 @@
 """The Pinocchio chain of a DH-built UR arm: revolute-z joints, ROS frame names.
 
 ``build_dh_model`` and ``urdf_text.dh_urdf`` give the same kinematics from the same table
-(``registry.DH``): Pinocchio's model for the loop, a URDF for the recordings.
+(``registry.DH``): Pinocchio's model for the loop, a URDF for the recordings. The model's frames are
+laid out as Pinocchio's URDF parser lays out those of the generated URDF (a BODY frame per link, a
+FIXED_JOINT frame per fixed joint, each naming its parent frame), so ``urvel.chain`` reads both kinds of
+model the same way.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from urvel.robots.registry import DH, JOINT_NAMES, LINK_NAMES, POSITION_LIMIT_RAD
+from urvel.robots.registry import BASE_JOINT, DH, JOINT_NAMES, LINK_NAMES, POSITION_LIMIT_RAD, TOOL_JOINT
 
 __all__ = ["build_dh_model"]
 
@@ -21,14 +24,14 @@ def build_dh_model(dh: DH, position_upper_rad: tuple[float, ...] = POSITION_LIMI
 
     Joint i turns about z of DH frame i−1; the placement after it is Tz(d)·Tx(a)·Rx(α) (standard DH).
     The first joint sits on ``base`` = base_link·Rz(π). Frames ``base_link``, ``base``, the ROS link
-    names (at the DH frames) and ``tool0`` (DH frame 6) are added. position_upper_rad: per joint [rad],
+    names (at the DH frames) and ``tool0`` (DH frame 6) are added, with the fixed joints between them. position_upper_rad: per joint [rad],
     the lower limits are their negatives; inf for a joint without limit.
     """
     model = pin.Model()
     model.name = "ur"
     base_link_from_base = pin.SE3(pin.utils.rotate("z", math.pi), np.zeros(3))
-    model.addFrame(pin.Frame("base_link", 0, 0, pin.SE3.Identity(), pin.FrameType.FIXED_JOINT))
-    model.addFrame(pin.Frame("base", 0, 0, base_link_from_base, pin.FrameType.FIXED_JOINT))
+    link = model.addBodyFrame("base_link", 0, pin.SE3.Identity(), 0)
+    link = _add_fixed(model, BASE_JOINT, "base", 0, link, base_link_from_base)
     parent, placement = 0, base_link_from_base
     for i, (d, a, alpha) in enumerate(dh.rows()):
         upper = position_upper_rad[i]
@@ -42,8 +45,17 @@ def build_dh_model(dh: DH, position_upper_rad: tuple[float, ...] = POSITION_LIMI
             np.full(1, -upper),
             np.full(1, upper),
         )
-        joint_frame = model.addJointFrame(parent, -1)
-        model.addFrame(pin.Frame(LINK_NAMES[i], parent, joint_frame, pin.SE3.Identity(), pin.FrameType.BODY))
+        joint_frame = model.addJointFrame(parent, link)
+        link = model.addBodyFrame(LINK_NAMES[i], parent, pin.SE3.Identity(), joint_frame)
         placement = pin.SE3(pin.utils.rotate("x", alpha), np.array([a, 0.0, d]))  # Tz(d)·Tx(a)·Rx(α)
-    model.addFrame(pin.Frame("tool0", parent, model.nframes - 1, placement, pin.FrameType.OP_FRAME))
+    _add_fixed(model, TOOL_JOINT, "tool0", parent, link, placement)
     return model
+
+
+def _add_fixed(
+    model: pin.Model, joint: str, child: str, parent_joint: int, parent_link: int, placement: pin.SE3
+) -> int:
+    """A fixed joint's frame and its child link's frame, both at ``placement`` in ``parent_joint``; the
+    child's frame id."""
+    frame = model.addFrame(pin.Frame(joint, parent_joint, parent_link, placement, pin.FrameType.FIXED_JOINT))
+    return model.addBodyFrame(child, parent_joint, placement, frame)

@@ -25,7 +25,9 @@ from urvel.errors import FrameNotFound, UnknownRobot
 
 __all__ = [
     "DH",
+    "BASE_JOINT",
     "DH_ALPHA_RAD",
+    "TOOL_JOINT",
     "JOINT_NAMES",
     "LINK_NAMES",
     "POSITION_LIMIT_RAD",
@@ -56,6 +58,9 @@ LINK_NAMES = (
     "wrist_2_link",
     "wrist_3_link",
 )
+# The generated URDF's fixed joints: base_link → base, and wrist_3_link → tool0.
+BASE_JOINT = "base_link-base_fixed_joint"
+TOOL_JOINT = "wrist_3_link-tool0_fixed_joint"
 DH_ALPHA_RAD = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 # ur_description: ±360° on every joint, the elbow ±180°.
 POSITION_LIMIT_RAD = (2 * math.pi, 2 * math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi)
