@@ -13,8 +13,8 @@ from robot_files import UR3E_URDF
 
 from urvel.chain import Chain, chain_of
 from urvel.robots import REGISTRY, load_robot, load_urdf_robot
+from urvel.robots.urdf_model import model_from_urdf
 from urvel.rotations import homogeneous
-from urvel.urdf_model import model_from_urdf
 from urvel.urdf_xml import parse_urdf
 
 # Unaligned revolute axes, a prismatic joint, rpy origins, a fixed joint and a <transmission>.

@@ -391,7 +391,7 @@ def test_channels_are_the_topic_table_in_order(rec):
 def _run_with(topics, path: Path):
     plan = _plan()
     recorder = McapRecorder(plan, path, topics)
-    sim = Simulation([plan], chunk_steps=40)
+    sim = Simulator([plan], chunk_steps=40)
     for chunks in sim:
         recorder.write(chunks[0])
     recorder.close(sim.final[0])

@@ -44,9 +44,9 @@ class _OneLineErrors(TyperGroup):
 
     def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:
         # typer ≥ 0.20 vendors click: find its exception base through a public class
-        click_exception = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+        click_exception: Any = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
         try:
-            code = super().main(*args, standalone_mode=False, **kwargs)
+            code = super().main(*args, **{**kwargs, "standalone_mode": False})
         except click_exception as exc:
             if type(exc).__name__ == "NoArgsIsHelpError":  # `urvel` alone: the help, as before
                 exc.show()

@@ -14,6 +14,7 @@ import numpy as np
 
 from urvel.kinematics import Kinematics
 from urvel.robots import FrameNotFound, Robot, load_robot, load_urdf_robot
+from urvel.robots.urdf_text import urdf_with_limits
 from urvel.rotations import (
     matrix_about,
     matrix_from_axis_angle,
@@ -21,7 +22,6 @@ from urvel.rotations import (
     matrix_from_rpy,
     quat_wxyz_from_matrix,
 )
-from urvel.robots.urdf_text import urdf_with_limits
 from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Scenario, ScenarioError, Weights
 
 
@@ -274,5 +274,5 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
         tolerance_m=scenario.tolerance.position,
         tolerance_rad=scenario.tolerance.orientation,
         # urdf_with_limits takes arrays, but says Sequence[float]: drop this ignore when it says so
-        robot_description=urdf_with_limits(robot.urdf_text, robot.joint_names, q_lower, q_upper, v_max),  # type: ignore[arg-type]
+        robot_description=urdf_with_limits(robot.urdf_text, robot.joint_names, q_lower, q_upper, v_max),
     )

@@ -156,7 +156,7 @@ def ur_description_dir() -> Path:
     dist = importlib.metadata.distribution("example-robot-data")
     for f in dist.files or ():
         if f.name == "ur5_robot.urdf" and "ur_description" in f.parts:
-            return Path(dist.locate_file(f)).parent.parent
+            return Path(str(dist.locate_file(f))).parent.parent
     raise FileNotFoundError("example-robot-data is installed but has no ur_description/urdf/ur5_robot.urdf")
 
 

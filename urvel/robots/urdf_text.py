@@ -22,8 +22,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from urvel.urdf_xml import safe_xml
 from urvel.robots.registry import BASE_JOINT, DH, JOINT_NAMES, LINK_NAMES, TOOL_JOINT
+from urvel.urdf_xml import safe_xml
 
 __all__ = ["dh_urdf", "urdf_with_limits"]
 
@@ -72,8 +72,8 @@ def _segment_visuals(d: float, a: float, radius: float, color) -> str:
 def dh_urdf(
     name: str,
     dh: DH,
-    velocity_limit_rad_s: Sequence[float],
-    position_upper_rad: Sequence[float],
+    velocity_limit_rad_s: Sequence[float] | np.ndarray,
+    position_upper_rad: Sequence[float] | np.ndarray,
 ) -> str:
     """The URDF text of a UR arm from its standard DH table.
 
@@ -135,9 +135,9 @@ def _exact(x: float) -> str:
 def urdf_with_limits(
     text: str,
     joint_names: Sequence[str],
-    lower: Sequence[float],
-    upper: Sequence[float],
-    velocity: Sequence[float],
+    lower: Sequence[float] | np.ndarray,
+    upper: Sequence[float] | np.ndarray,
+    velocity: Sequence[float] | np.ndarray,
 ) -> str:
     """URDF text whose named joints carry the given limits: position [rad or m] and speed [rad/s or m/s].
 

@@ -129,6 +129,7 @@ class McapRecorder:
         buf = np.empty((n, L), dtype=np.uint8)
         buf[:] = self._template
         for m in self._messages:
+            assert m.topic.fill is not None  # only per-step topics have a template
             values = m.topic.fill(self._scene, c)
             for name, offsets in m.slots.items():
                 data = shared.get(name)

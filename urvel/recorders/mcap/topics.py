@@ -88,7 +88,7 @@ def _tf_template(w: CdrWriter, s: Scene) -> None:
 def _tf(s: Scene, c: Chunk) -> dict[str, np.ndarray]:
     """Every moving joint's parent_from_child(q_k)."""
     xyz, quat = s.chain.parent_from_child(c.q)
-    tf = np.empty(xyz.shape[:-1] + (7,))  # (n, J, 7): translation, then rotation in the ROS order
+    tf: np.ndarray = np.empty((*xyz.shape[:-1], 7))  # (n, J, 7): translation, then rotation in the ROS order
     tf[..., :3] = xyz
     xyzw_from_wxyz(quat, out=tf[..., 3:])
     return {f"transform{i}": tf[:, i] for i in range(tf.shape[1])}
