@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from urvel.simulate import run_arrays
-from urvel.sweep import plan_sweep
+from urvel.sweeps.variants import plan_sweep
 
 
 def main(kind: str, scenario: str, values: str | None = None) -> None:

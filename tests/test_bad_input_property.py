@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from urvel.scenario import ScenarioError, validate
-from urvel.yaml_loader import parse
+from urvel.scenario.yaml_loader import parse
 
 REPO = Path(__file__).resolve().parents[1]
 DURATION_S = 0.2

@@ -1,4 +1,4 @@
-"""The robot's kinematic chain (urvel.chain), the one source of /tf, /tf_static and the .rrd's joint
+"""The robot's kinematic chain (urvel.robots.chain), the one source of /tf, /tf_static and the .rrd's joint
 transforms: its transforms compose to Pinocchio's forward kinematics, and its tree is the URDF's."""
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ import pinocchio as pin
 import pytest
 from robot_files import UR3E_URDF
 
-from urvel.chain import Chain, chain_of
 from urvel.robots import REGISTRY, load_robot, load_urdf_robot
+from urvel.robots.chain import Chain, chain_of
 from urvel.robots.urdf_model import model_from_urdf
+from urvel.robots.urdf_xml import parse_urdf
 from urvel.rotations import homogeneous
-from urvel.urdf_xml import parse_urdf
 
 # Unaligned revolute axes, a prismatic joint, rpy origins, a fixed joint and a <transmission>.
 ODD_URDF = """<robot name="odd">

@@ -7,8 +7,8 @@ import reference_law as ref
 
 from urvel import control
 from urvel.control.damping import chiaverini
-from urvel.kinematics import Kinematics, quat_wxyz_from_matrix
 from urvel.robots import load_robot
+from urvel.robots.kinematics import Kinematics, quat_wxyz_from_matrix
 
 rng = np.random.default_rng(7)
 NV = 6

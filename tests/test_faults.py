@@ -19,7 +19,7 @@ from processes import (
 )
 
 from urvel.plan import build_plan
-from urvel.runner import Outputs, run_plans
+from urvel.runs.runner import Outputs, run_plans
 from urvel.scenario import validate
 
 LONG = ("--set", "simulation.duration=2000.0")  # a million steps: it runs until it is stopped

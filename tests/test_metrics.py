@@ -25,7 +25,7 @@ from urvel.recorders.summary import SummaryRecorder
 from urvel.scenario import validate
 from urvel.simulate import Simulator
 from urvel.streams import concat
-from urvel.sweep import plan_sweep, run_sweep
+from urvel.sweeps.variants import plan_sweep, run_sweep
 
 SCENARIO = """
 name: met

@@ -14,7 +14,6 @@ import pytest
 import rerun as rr
 from helpers import rerun_cli
 
-from urvel.chain import chain_of
 from urvel.plan import Plan, build_plan
 from urvel.recorders.base import temp_path
 from urvel.recorders.rerun.layout import series_colors, series_names
@@ -26,6 +25,7 @@ from urvel.recorders.rerun.recorder import (
     view,
 )
 from urvel.robots import ur_description_dir
+from urvel.robots.chain import chain_of
 from urvel.rotations import homogeneous, matrices_from_quat_wxyz, wxyz_from_xyzw
 from urvel.scenario import validate
 from urvel.simulate import Simulator

@@ -12,9 +12,9 @@ import pytest
 from helpers import invoke, urvel
 from robot_files import UR3E_URDF, robot_description, ur3e_text, urdf_joints, write_scenario
 
-from urvel.kinematics import Kinematics
 from urvel.plan import build_plan
 from urvel.robots import load_robot, load_urdf_robot
+from urvel.robots.kinematics import Kinematics
 from urvel.robots.urdf_model import model_from_urdf
 from urvel.scenario import validate
 from urvel.simulate import run_arrays

@@ -12,9 +12,9 @@ import rerun as rr
 from helpers import invoke
 from robot_files import START, TARGET, robot_description, urdf_joints, write_scenario
 
-from urvel.kinematics import Kinematics
 from urvel.plan import build_plan
 from urvel.robots import load_robot
+from urvel.robots.kinematics import Kinematics
 from urvel.rotations import matrix_from_rpy
 from urvel.scenario import validate
 

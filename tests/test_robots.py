@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from urvel.kinematics import Kinematics
 from urvel.robots import JOINT_NAMES, REGISTRY, UnknownRobot, build_dh_model, load_robot, ur_description_dir
+from urvel.robots.kinematics import Kinematics
 
 rng = np.random.default_rng(11)
 

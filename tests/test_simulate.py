@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from urvel.kinematics import Kinematics
 from urvel.plan import build_plan
 from urvel.robots import load_robot
+from urvel.robots.kinematics import Kinematics
 from urvel.scenario import validate
 from urvel.simulate import run_arrays
 

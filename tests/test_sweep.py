@@ -10,8 +10,8 @@ import pytest
 from helpers import invoke
 
 from urvel.recorders.series import load_series
-from urvel.runner import Outputs, run_plans
-from urvel.sweep import plan_sweep, run_sweep, shares
+from urvel.runs.runner import Outputs, run_plans
+from urvel.sweeps.variants import plan_sweep, run_sweep, shares
 
 # 1.2 s at dt = 0.01: a target, then the exercise's horizontal singular configuration as a goal.
 TINY = """

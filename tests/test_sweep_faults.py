@@ -9,7 +9,7 @@ from helpers import invoke, urvel
 from processes import alive, children, hidden_entries, wait_for
 
 from urvel.analysis.study import load_study
-from urvel.sweep import plan_sweep, run_sweep
+from urvel.sweeps.variants import plan_sweep, run_sweep
 
 TINY = """
 name: tiny

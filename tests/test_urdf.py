@@ -8,11 +8,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from urvel.chain import chain_of
 from urvel.robots import JOINT_NAMES, REGISTRY, load_robot, ur_description_dir
+from urvel.robots.chain import chain_of
 from urvel.robots.urdf_model import model_from_urdf
+from urvel.robots.urdf_xml import parse_urdf, safe_xml
 from urvel.rotations import homogeneous
-from urvel.urdf_xml import parse_urdf, safe_xml
 
 DH_MODELS = [name for name, entry in REGISTRY.items() if entry.source == "dh"]
 

@@ -117,8 +117,8 @@ def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 def load_plan(scenario: Path | None, overrides: list[str] | None):
     from urvel import scenario as sc
-    from urvel.badinput import blame_override
     from urvel.plan import build_plan
+    from urvel.scenario.badinput import blame_override
 
     path = scenario or default_scenario()
     model, _ = sc.load(path, overrides or [])
@@ -143,7 +143,7 @@ def run(
 ) -> None:
     """Simulate one scenario and write summary.json, scenario.yaml, run.mcap and run.rrd."""
     from urvel import signals
-    from urvel.runner import Outputs, run_plans
+    from urvel.runs.runner import Outputs, run_plans
     from urvel.tables import run_table
 
     plan = load_plan(scenario, set_)
@@ -204,7 +204,7 @@ def main() -> None:  # pragma: no cover - the console entry is urvel.__main__.ma
     sys.exit(entry())
 
 
-# --- sweeps and reports (urvel/sweep.py, urvel/report.py) ----------------------------------------------
+# --- sweeps and reports (urvel/sweeps/variants.py, urvel/report.py) ----------------------------------------------
 
 
 @app.command()
@@ -238,8 +238,8 @@ def sweep(
     """Run every variant of a sweep, then write sweep.csv, figures/*.png and report.md."""
     from urvel import signals
     from urvel.analysis.report import build
-    from urvel.runner import Outputs
-    from urvel.sweep import plan_sweep, run_sweep
+    from urvel.runs.runner import Outputs
+    from urvel.sweeps.variants import plan_sweep, run_sweep
 
     plan = plan_sweep(axis, scenario or default_scenario(), values, set_)
     out_dir = out or plan.default_out

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from urvel.kinematics import Kinematics
 from urvel.robots import FrameNotFound, Robot, load_robot, load_urdf_robot
+from urvel.robots.kinematics import Kinematics
 from urvel.robots.urdf_text import urdf_with_limits
 from urvel.rotations import (
     matrix_about,

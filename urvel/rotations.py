@@ -9,7 +9,7 @@ Two kinds of function:
 - one rotation at a time, through Pinocchio (Eigen): the scenario's goals are built with these, and their
   bits feed the controller, so they stay Pinocchio's arithmetic;
 - numpy over any leading axes, ``(..., 4)`` quaternions and ``(..., 3, 3)`` matrices: the recordings'
-  per-step transforms and the kinematic chain (``urvel/chain.py``). These never call Pinocchio.
+  per-step transforms and the kinematic chain (``urvel/robots/chain.py``). These never call Pinocchio.
 
 Angles are in radians; rpy is the URDF/ROS fixed-axis convention R = Rz(yaw)·Ry(pitch)·Rx(roll).
 """

@@ -9,9 +9,9 @@ from rich.console import Console
 from rich.table import Table
 
 from urvel import control
-from urvel.kinematics import Kinematics
 from urvel.plan import Plan
 from urvel.robots import REGISTRY, load_robot
+from urvel.robots.kinematics import Kinematics
 from urvel.rotations import rpy_from_matrix
 
 console = Console()

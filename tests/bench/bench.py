@@ -33,10 +33,10 @@ import numpy as np
 import pinocchio as pin
 
 from urvel.plan import build_plan
-from urvel.runner import Outputs, run_plans
+from urvel.runs.runner import Outputs, run_plans
 from urvel.scenario import load
 from urvel.simulate import run_arrays
-from urvel.sweep import plan_sweep, run_sweep
+from urvel.sweeps.variants import plan_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 EXERCISE = ROOT / "configs" / "exercise_5_4.yaml"

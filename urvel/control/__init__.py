@@ -7,7 +7,7 @@
     damping.py     λ of a step (constant or adaptive) and the 2λ² of the law
     monitoring.py  σ, w, w_position, w_orientation and κ of each J, compiled
 
-The loop (urvel/simulate.py, urvel/stepper.py) calls Pinocchio per run, then Controller.step once for
+The loop (urvel/simulate.py, urvel/simulate/stepper.py) calls Pinocchio per run, then Controller.step once for
 the batch. tests/reference_law.py is the plain numpy transcription the tests hold all of this to.
 
 numba caches each compiled function in urvel/control/__pycache__, keyed by the file it is defined in

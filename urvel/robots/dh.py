@@ -3,7 +3,7 @@
 ``build_dh_model`` and ``urdf_text.dh_urdf`` give the same kinematics from the same table
 (``registry.DH``): Pinocchio's model for the loop, a URDF for the recordings. The model's frames are
 laid out as Pinocchio's URDF parser lays out those of the generated URDF (a BODY frame per link, a
-FIXED_JOINT frame per fixed joint, each naming its parent frame), so ``urvel.chain`` reads both kinds of
+FIXED_JOINT frame per fixed joint, each naming its parent frame), so ``urvel.robots.chain`` reads both kinds of
 model the same way.
 """
 

@@ -20,10 +20,10 @@ import pinocchio as pin
 from urvel.errors import FrameNotFound
 from urvel.robots.dh import build_dh_model
 from urvel.robots.registry import DH, lookup, position_limits_rad, ur_description_dir
+from urvel.robots.urdf_check import check_urdf, read_urdf_text
 from urvel.robots.urdf_model import model_from_urdf
 from urvel.robots.urdf_text import dh_urdf
-from urvel.urdf_check import check_urdf, read_urdf_text
-from urvel.urdf_xml import parse_urdf
+from urvel.robots.urdf_xml import parse_urdf
 
 __all__ = ["Robot", "load_robot", "load_urdf_robot", "with_frames"]
 

@@ -22,7 +22,7 @@ from contextlib import contextmanager
 import pinocchio as pin
 
 from urvel.errors import UrdfModelError
-from urvel.urdf_xml import safe_xml
+from urvel.robots.urdf_xml import safe_xml
 
 __all__ = ["UrdfModelError", "as_revolute", "captured_fd2", "model_from_urdf"]
 

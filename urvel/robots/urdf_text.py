@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from urvel.robots.registry import BASE_JOINT, DH, JOINT_NAMES, LINK_NAMES, TOOL_JOINT
-from urvel.urdf_xml import safe_xml
+from urvel.robots.urdf_xml import safe_xml
 
 __all__ = ["dh_urdf", "urdf_with_limits"]
 

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from urvel.chain import Chain, chain_of
 from urvel.plan import Plan
 from urvel.recorders.mcap.cdr import (
     CdrWriter,
@@ -31,6 +30,7 @@ from urvel.recorders.mcap.cdr import (
     encode_tf_message,
     encode_twist_stamped,
 )
+from urvel.robots.chain import Chain, chain_of
 from urvel.rotations import positive_w, xyzw_from_wxyz
 from urvel.streams import Chunk
 

@@ -1,7 +1,7 @@
 """Where everything sits in run.rrd: entity paths, timelines, the plotted series (names, colours, values)
 and the default blueprint. ``scene.py`` logs the static content, ``recorder.py`` the per-chunk columns.
 
-Frames are the robot's link names (``urvel.chain``); the tool, targets, error arrow and ellipsoid hang off
+Frames are the robot's link names (``urvel.robots.chain``); the tool, targets, error arrow and ellipsoid hang off
 ``robot.base_frame``.
 """
 

@@ -1,7 +1,7 @@
 """run.rrd, written column-wise, one chunk at a time (what it holds: docs/outputs.md).
 
 Per chunk: one time-indexed ``Transform3D`` column per moving joint (parent link → child link, from
-``urvel.chain``), the tool pose in the base frame, the error arrow, the translational manipulability
+``urvel.robots.chain``), the tool pose in the base frame, the error arrow, the translational manipulability
 ellipsoid at the tool (at 50 Hz of sim time), and every plotted series (``layout.series_values``).
 Everything that changes in time goes through ``send_columns``; nothing is kept across chunks but a few
 cached Arrow string columns, so memory stays flat however long the run. The SDK writes the file
@@ -19,12 +19,12 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
-from urvel.chain import chain_of
 from urvel.plan import Plan
 from urvel.recorders.base import commit, discard, temp_path
 from urvel.recorders.pipe import PipedFile
 from urvel.recorders.rerun import layout
 from urvel.recorders.rerun.scene import log_scene, reach_m
+from urvel.robots.chain import chain_of
 from urvel.rotations import quat_wxyz_from_matrices, xyzw_from_wxyz
 from urvel.scenario import dump
 from urvel.streams import Chunk, Final, concat

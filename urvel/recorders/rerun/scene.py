@@ -5,7 +5,7 @@ colours, and the schedule's switches as a text log.
 The robot is drawn from its URDF (meshes embedded for ur3/ur5/ur10; a DH-built model's generated URDF
 gives cylinders) by Rerun's URDF loader, without its joint transforms: the loader logs the moving ones as
 static at q = 0, which the animation could not override. Every joint transform comes from the robot's
-chain (``urvel.chain``) instead. A URDF with nothing drawable gets a skeleton.
+chain (``urvel.robots.chain``) instead. A URDF with nothing drawable gets a skeleton.
 """
 
 from __future__ import annotations
@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from urvel.chain import Chain
 from urvel.plan import Plan
 from urvel.recorders.rerun import layout
 from urvel.robots import Robot, package_share_dir
+from urvel.robots.chain import Chain
+from urvel.robots.urdf_xml import Visual, parse_urdf
 from urvel.rotations import quat_wxyz_from_matrices, xyzw_from_wxyz
-from urvel.urdf_xml import Visual, parse_urdf
 
 _TARGET_RGB = (0, 170, 90)
 _SINGULAR_RGB = (220, 60, 60)

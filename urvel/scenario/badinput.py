@@ -16,7 +16,7 @@ from pydantic import ValidationError
 
 from urvel.errors import ScenarioError  # re-exported: the error is defined with the others
 
-# The tags of the scenario's discriminated unions (urvel.fields, urvel.targets): pydantic puts them in an
+# The tags of the scenario's discriminated unions (urvel.scenario.fields, urvel.scenario.targets): pydantic puts them in an
 # error's location.
 UNION_TAGS = {
     "<joints>",

@@ -5,7 +5,7 @@ it wrote. A sweep of other axes into it is refused (one line, exit 1; the folder
 ``urvel report`` still reads it). A sweep of the same axes replaces the variants it runs and, once it
 has completed, removes the ones it no longer has; an interrupted or failed sweep removes none. Nothing
 else in the folder is touched, and a folder holding anything but a sweep's files is refused. Each
-variant folder is written as a whole, under its own lock (urvel.folders).
+variant folder is written as a whole, under its own lock (urvel.runs.folders).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 from urvel import signals
 from urvel.atomic import temp_path, write_text_atomic
 from urvel.errors import RunError
-from urvel.folders import (
+from urvel.runs.folders import (
     FolderLock,
     check_replaceable,
     clean_folder,
@@ -30,11 +30,11 @@ from urvel.folders import (
     make_parents,
     remove_empty,
 )
-from urvel.pool import run_parallel, run_share, shares
-from urvel.runner import Outputs
+from urvel.runs.runner import Outputs
+from urvel.sweeps.pool import run_parallel, run_share, shares
 
 if TYPE_CHECKING:
-    from urvel.sweep import Sweep
+    from urvel.sweeps.variants import Sweep
 
 MANIFEST = ".urvel-sweep.json"
 # the manifest and its temp name (and the one older urvel versions used)

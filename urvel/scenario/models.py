@@ -1,7 +1,7 @@
 """The scenario's pydantic models; urvel.scenario loads and validates them.
 
 Every model forbids unknown keys, so a typo such as ``lamda:`` is an error instead of a silent default.
-Numbers are strict, finite and bounded (urvel.fields). Checks that span several fields raise Located,
+Numbers are strict, finite and bounded (urvel.scenario.fields). Checks that span several fields raise Located,
 so the error still names the key the user wrote.
 """
 
@@ -19,8 +19,9 @@ from pydantic import (
     model_validator,
 )
 
-from urvel.badinput import Located
-from urvel.fields import (
+from urvel.robots.registry import REGISTRY
+from urvel.scenario.badinput import Located
+from urvel.scenario.fields import (
     MAX_LAMBDA,
     MAX_STEPS,
     Configuration,
@@ -40,8 +41,7 @@ from urvel.fields import (
     check_name,
     weight_matrix,
 )
-from urvel.robots.registry import REGISTRY
-from urvel.targets import JointsTarget, Strict, Target
+from urvel.scenario.targets import JointsTarget, Strict, Target
 
 
 class JointLimits(Strict):

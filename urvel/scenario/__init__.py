@@ -1,8 +1,8 @@
 """The scenario format: loading a file, ``--set`` overrides, validation and dumping.
 
-Validation happens once, here, at the boundary: the file is read by urvel.yaml_loader (a small regular
+Validation happens once, here, at the boundary: the file is read by urvel.scenario.yaml_loader (a small regular
 UTF-8 file, no duplicate keys, bounded aliases), every number anywhere in it must be finite
-(urvel.badinput), and the mapping is then validated by the models of urvel.models.
+(urvel.scenario.badinput), and the mapping is then validated by the models of urvel.scenario.models.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import yaml
 from pydantic import ValidationError
 
 from urvel import __version__
-from urvel.badinput import ScenarioError, blame_override, first_error, nonfinite
-from urvel.models import Scenario, Weights
-from urvel.targets import JointsTarget, MatrixTarget, PoseTarget, Rotation
-from urvel.yaml_loader import describe, parse, read_text
+from urvel.scenario.badinput import ScenarioError, blame_override, first_error, nonfinite
+from urvel.scenario.models import Scenario, Weights
+from urvel.scenario.targets import JointsTarget, MatrixTarget, PoseTarget, Rotation
+from urvel.scenario.yaml_loader import describe, parse, read_text
 
 # the models are part of this module's interface (urvel.plan and the tests import them from here)
 __all__ = [

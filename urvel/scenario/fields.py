@@ -1,7 +1,7 @@
 """The scenario's value types: strict finite numbers with physical bounds, angles, weights and names.
 
 Every number is a real number of its own type: ``true`` is not 1, ``"0.5"`` is not 0.5, and NaN or inf
-is never one (urvel.badinput refuses them anywhere in a file before these types see it). Each quantity
+is never one (urvel.scenario.badinput refuses them anywhere in a file before these types see it). Each quantity
 has an upper bound far beyond any UR arm, so a typo such as ``1e300`` is refused instead of turning into
 inf inside the loop. Unions choose their member by the value's shape, so an error names the form the
 user meant.
@@ -16,7 +16,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, Discriminator, Field, Strict, Tag
 
-from urvel.angles import AngleError, parse_number
+from urvel.scenario.angles import AngleError, parse_number
 
 MAX_ANGLE_RAD = 100.0  # about 16 turns; UR joints span ±2π
 MAX_POSITION_M = 10.0  # the longest reach of a UR (the UR20) is 1.75 m
@@ -43,7 +43,7 @@ def bounds(ge: float | None = None, le: float | None = None, gt: float | None = 
 
 
 Real = Annotated[float, Strict(), bounds(-MAX_MAGNITUDE, MAX_MAGNITUDE)]
-# [s]; dt and duration, bounded by the step count (urvel.models.Simulation)
+# [s]; dt and duration, bounded by the step count (urvel.scenario.models.Simulation)
 Positive = Annotated[float, Strict(), bounds(gt=0.0)]
 Lambda = Annotated[float, Strict(), bounds(0.0, MAX_LAMBDA)]
 PositionCoordinate = Annotated[float, Strict(), bounds(-MAX_POSITION_M, MAX_POSITION_M)]

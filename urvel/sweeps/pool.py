@@ -25,12 +25,12 @@ import numpy as np
 from urvel import signals
 from urvel.errors import RunError
 from urvel.plan import Plan, build_plan
-from urvel.runner import Outputs, run_plans
+from urvel.runs.runner import Outputs, run_plans
 from urvel.scenario import validate
 from urvel.simulate import group
 
 if TYPE_CHECKING:
-    from urvel.sweep import Sweep
+    from urvel.sweeps.variants import Sweep
 
 _PR_SET_PDEATHSIG = 1
 

@@ -6,8 +6,8 @@ rebuilt from a deep copy of that mapping and validated like a scenario file, so 
 as ``error: <file>: <key>: <what>`` before anything runs.
 
 Variants that share a robot and a step count step together as one batch (urvel.simulate); with
-``jobs > 1`` the batches are split across processes (urvel.pool). Either way a variant gives the same
-bits as the same scenario run alone. urvel.sweeprun runs a sweep into its folder.
+``jobs > 1`` the batches are split across processes (urvel.sweeps.pool). Either way a variant gives the same
+bits as the same scenario run alone. urvel.sweeps.run runs a sweep into its folder.
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-from urvel.badinput import nonfinite
 from urvel.plan import Plan, build_plan
-from urvel.pool import shares
 from urvel.scenario import ScenarioError, apply_overrides, parse_value, read_yaml, set_path, validate
-from urvel.sweeprun import run_sweep
+from urvel.scenario.badinput import nonfinite
+from urvel.sweeps.pool import shares
+from urvel.sweeps.run import run_sweep
 
 __all__ = ["Axis", "Sweep", "Variant", "expand", "make_axis", "plan_sweep", "run_sweep", "shares"]
 

@@ -18,7 +18,7 @@ import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from urvel.urdf_xml import MOVING_TYPES, UrdfDocument, parse_urdf, safe_xml
+from urvel.robots.urdf_xml import MOVING_TYPES, UrdfDocument, parse_urdf, safe_xml
 
 MAX_ABS = 1.0e3  # [m], [rad], [rad/s], [m/s]: far beyond any arm, small enough for exact arithmetic
 MAX_ABS_DYNAMICS = 1.0e9  # efforts, masses and inertias: urvel does not use them, but they must be numbers

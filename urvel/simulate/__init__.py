@@ -1,6 +1,6 @@
 """The fixed-step closed loop (docs/control-law.md, "Step semantics"), for one run or many stepped together.
 
-Runs that share a robot and a step count advance in lockstep as one batch (urvel/stepper.py: Pinocchio
+Runs that share a robot and a step count advance in lockstep as one batch (urvel/simulate/stepper.py: Pinocchio
 per run, then the compiled law once for the batch). A run alone is a batch of one, so it gives the same
 bits alone as inside any batch.
 
@@ -19,9 +19,9 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 
 from urvel import control
-from urvel.kinematics import Kinematics
 from urvel.plan import Plan
-from urvel.stepper import Raw, Stepper
+from urvel.robots.kinematics import Kinematics
+from urvel.simulate.stepper import Raw, Stepper
 from urvel.streams import Chunk, Final, concat, t_ns
 
 CHUNK_STEPS = 1000

@@ -1,7 +1,7 @@
 """Run plans to completion: the simulation feeds each run's recorders chunk by chunk.
 
 This is the only place where the simulation meets files. Each run folder is built whole in a hidden
-sibling and swapped in once complete, under a lock (urvel.folders): it holds the old run or the new
+sibling and swapped in once complete, under a lock (urvel.runs.folders): it holds the old run or the new
 one, never a mix, and never a partial file. A stop signal (SIGINT, SIGTERM, SIGHUP; urvel.signals)
 stops at the next chunk boundary: every file is still finished and valid, and summary.json says
 ``"complete": false`` with the steps recorded (or true, if every step had run by then).
@@ -21,9 +21,9 @@ from pathlib import Path
 from urvel import signals
 from urvel.atomic import write_text_atomic
 from urvel.errors import RunError
-from urvel.folders import RunFolder, claimed, describe
 from urvel.plan import Plan
 from urvel.recorders.summary import SummaryRecorder
+from urvel.runs.folders import RunFolder, claimed, describe
 from urvel.scenario import dump
 from urvel.simulate import Simulator, group
 from urvel.streams import Chunk, Final
@@ -169,7 +169,7 @@ def _write(sinks: list[list], chunks: list[Chunk]) -> None:
 
 
 def _abort(sinks: list[list]) -> None:
-    """Close every writer's file; their temp folder is removed after (urvel.folders)."""
+    """Close every writer's file; their temp folder is removed after (urvel.runs.folders)."""
     for run_sinks in sinks:
         for sink in run_sinks:
             with suppress(Exception):  # a second error (the same full disk) must not hide the first

@@ -1,7 +1,7 @@
 """The one reader of URDF XML in urvel: safe parsing, the link names and the visuals.
 
 Everything kinematic (joints, origins, axes) is read by Pinocchio and taken from its model
-(``urvel/chain.py``); what only the XML holds is read here: the names of the links (a base frame must be
+(``urvel/robots/chain.py``); what only the XML holds is read here: the names of the links (a base frame must be
 one) and each link's ``<visual>`` shapes (the Rerun recorder checks that something can be drawn).
 ``urdf_check`` validates the text before anything else reads it.
 

@@ -11,7 +11,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
 
-from urvel.fields import MAX_POSITION_M, Angle, AngleVec3, Joints, Mat3, Mat4, Position, Vec3, Vec4
+from urvel.scenario.fields import MAX_POSITION_M, Angle, AngleVec3, Joints, Mat3, Mat4, Position, Vec3, Vec4
 
 
 class Strict(BaseModel):

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from urvel import control
-from urvel.kinematics import Kinematics
 from urvel.plan import Plan, Switch
+from urvel.robots.kinematics import Kinematics
 
 
 @dataclass
