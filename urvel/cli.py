@@ -204,7 +204,7 @@ def main() -> None:  # pragma: no cover - the console entry is urvel.__main__.ma
     sys.exit(entry())
 
 
-# --- sweeps and reports (urvel/sweeps/variants.py, urvel/report.py) ----------------------------------------------
+# --- sweeps and reports (urvel/sweeps/, urvel/analysis/) ------------------------------------------------------
 
 
 @app.command()
