@@ -20,8 +20,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 import urvel
+from urvel.atomic import temp_path
 from urvel.plan import build_plan
-from urvel.recorders.base import temp_path
 from urvel.recorders.mcap import McapRecorder
 from urvel.recorders.mcap.cdr import encode_float64_multi_array
 from urvel.recorders.mcap.msgdefs import QOS_LATCHED

@@ -14,8 +14,8 @@ import pytest
 import rerun as rr
 from helpers import rerun_cli
 
+from urvel.atomic import temp_path
 from urvel.plan import Plan, build_plan
-from urvel.recorders.base import temp_path
 from urvel.recorders.rerun.layout import series_colors, series_names
 from urvel.recorders.rerun.recorder import (
     ELLIPSOID_SCALE_M,

@@ -11,5 +11,5 @@
 | ``report`` | ``build``: all of the above for one folder (``urvel report``, and the end of a sweep) |
 
 ``metrics`` is a leaf (numpy only) that the summary recorder imports; nothing here imports a recorder
-but ``load_series`` (series.npz) and the temp-name-then-rename rule of ``recorders.base``.
+but ``load_series`` (series.npz); files are written through ``urvel.atomic``.
 """

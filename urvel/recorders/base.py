@@ -4,10 +4,7 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from urvel.atomic import commit, discard, temp_path
 from urvel.streams import Chunk, Final
-
-__all__ = ["Recorder", "commit", "discard", "temp_path"]
 
 
 class Recorder(Protocol):

@@ -32,8 +32,8 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
+from urvel.atomic import commit, discard, temp_path
 from urvel.plan import Plan
-from urvel.recorders.base import commit, temp_path
 from urvel.streams import Chunk, Final
 
 MAX_POINTS = 2000
@@ -142,7 +142,7 @@ class SeriesRecorder:
         commit(tmp, self.path)
 
     def abort(self) -> None:
-        temp_path(self.path).unlink(missing_ok=True)
+        discard(temp_path(self.path))
 
 
 def _max_abs(a: np.ndarray) -> np.ndarray:

@@ -14,8 +14,8 @@ import numpy as np
 
 from urvel import __version__
 from urvel.analysis import metrics
+from urvel.atomic import discard, temp_path, write_text_atomic
 from urvel.plan import Plan
-from urvel.recorders.base import commit, temp_path
 from urvel.streams import Chunk, Final
 
 
@@ -86,12 +86,12 @@ class SummaryRecorder:
         }
 
     def close(self, final: Final | None) -> None:
-        tmp = temp_path(self.path)
-        tmp.write_text(json.dumps(_strict_json(self.result(final)), indent=2, allow_nan=False) + "\n")
-        commit(tmp, self.path)
+        write_text_atomic(
+            self.path, json.dumps(_strict_json(self.result(final)), indent=2, allow_nan=False) + "\n"
+        )
 
     def abort(self) -> None:
-        temp_path(self.path).unlink(missing_ok=True)
+        discard(temp_path(self.path))
 
 
 def _strict_json(value: object) -> object:

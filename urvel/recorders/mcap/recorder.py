@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 import urvel
+from urvel.atomic import commit, discard, temp_path
 from urvel.plan import Plan
-from urvel.recorders.base import commit, discard, temp_path
 from urvel.recorders.mcap.cdr import CdrWriter
 from urvel.recorders.mcap.container import MESSAGE_PREFIX, MESSAGE_SEQUENCE_OFFSET, McapFile, message_record
 from urvel.recorders.mcap.msgdefs import MSGDEFS, QOS_LATCHED

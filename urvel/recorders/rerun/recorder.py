@@ -19,8 +19,8 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
+from urvel.atomic import commit, discard, temp_path
 from urvel.plan import Plan
-from urvel.recorders.base import commit, discard, temp_path
 from urvel.recorders.pipe import PipedFile
 from urvel.recorders.rerun import layout
 from urvel.recorders.rerun.scene import log_scene, reach_m
