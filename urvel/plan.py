@@ -22,7 +22,16 @@ from urvel.rotations import (
     matrix_from_rpy,
     quat_wxyz_from_matrix,
 )
-from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Scenario, ScenarioError, Weights
+from urvel.scenario import (
+    Event,
+    JointsTarget,
+    MatrixTarget,
+    PoseTarget,
+    Rotation,
+    Scenario,
+    ScenarioError,
+    Weights,
+)
 
 
 @dataclass(frozen=True)
@@ -35,6 +44,7 @@ class Switch:
     K_position: np.ndarray | None
     K_orientation: np.ndarray | None
     reset: bool | None
+    scale_limit: bool | None = None  # velocity_limit: scale (True) or clip (False)
 
 
 @dataclass(frozen=True)
@@ -160,6 +170,14 @@ def _weights(w: Weights) -> tuple[np.ndarray, np.ndarray]:
     return w.K_position, w.K_orientation
 
 
+def switch_of(ev: Event, goal_names: list[str], dt_s: float) -> Switch:
+    """A schedule event as the loop applies it, at step round(at / dt)."""
+    K = _weights(ev.weights) if ev.weights is not None else (None, None)
+    goal = goal_names.index(ev.target) if ev.target is not None else None
+    scale = None if ev.velocity_limit is None else ev.velocity_limit == "scale"
+    return Switch(round(ev.at / dt_s), goal, ev.lambda_, K[0], K[1], ev.reset, scale)
+
+
 def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Path(".")) -> Plan:
     """Resolve a scenario against its robot; raise ScenarioError (file, key path) on what only the robot knows."""
     robot = build_robot(scenario, file, base_dir)
@@ -211,11 +229,7 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
 
     n_steps = scenario.n_steps
     dt = scenario.simulation.dt
-    events = []
-    for ev in scenario.schedule:
-        K = _weights(ev.weights) if ev.weights is not None else (None, None)
-        goal = names.index(ev.target) if ev.target is not None else None
-        events.append(Switch(round(ev.at / dt), goal, ev.lambda_, K[0], K[1], ev.reset))
+    events = [switch_of(ev, names, dt) for ev in scenario.schedule]
     events.sort(key=lambda e: e.step)  # stable: file order within a step
 
     c = scenario.controller

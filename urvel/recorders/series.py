@@ -78,21 +78,35 @@ def bucket_steps_for(n_steps: int, max_points: int = MAX_POINTS) -> int:
 
 
 class SeriesRecorder:
-    """Reduces each chunk to buckets of ``bucket_steps`` samples; a bucket cut by a chunk edge carries over."""
+    """Reduces each chunk to buckets of ``bucket_steps`` samples; a bucket cut by a chunk edge carries over.
 
-    def __init__(self, plan: Plan, path: Path, max_points: int = MAX_POINTS):
-        self.plan, self.path = plan, path
+    ``open_ended``: the run's length is not known until it ends (a live session), so neither is the
+    stride. The per-sample rows then go to a spool file beside the output, and are reduced at ``close``
+    with the plan the recorder holds by then, so the file is the one a batch run of that plan writes.
+    """
+
+    def __init__(self, plan: Plan, path: Path, max_points: int = MAX_POINTS, open_ended: bool = False):
+        self.plan, self.path, self.max_points = plan, path, max_points
         self.bucket = bucket_steps_for(plan.n_steps, max_points)
         self.pending = np.empty((0, len(COLUMNS)))  # per-sample rows of the unfinished bucket
         self.done: list[np.ndarray] = []  # reduced rows, one per bucket
         self.count: list[np.ndarray] = []  # samples per bucket
+        self.spool = path.with_name(f".{path.name}.rows") if open_ended else None
+        if self.spool is not None:
+            self.spool.write_bytes(b"")
 
     def write(self, c: Chunk) -> None:
-        rows = np.empty((len(self.pending) + len(c), len(COLUMNS)))
-        rows[: len(self.pending)] = self.pending
-        r = rows[len(self.pending) :]
+        r = np.empty((len(c), len(COLUMNS)))
         for i, col in enumerate(COLUMNS):
             r[:, i] = col.of(c)
+        if self.spool is None:
+            self._add(r)
+        else:
+            with self.spool.open("ab") as f:
+                f.write(r.tobytes())
+
+    def _add(self, r: np.ndarray) -> None:
+        rows = np.concatenate([self.pending, r]) if len(self.pending) else r
         whole = len(rows) - len(rows) % self.bucket
         self._reduce(rows[:whole])
         self.pending = rows[whole:]
@@ -110,8 +124,21 @@ class SeriesRecorder:
         self.done.append(out)
         self.count.append(np.diff(np.append(starts, n)))
 
+    def _unspool(self) -> None:
+        """Reduce the spooled rows with the stride of the plan as it is now (open-ended runs)."""
+        assert self.spool is not None
+        self.bucket = bucket_steps_for(self.plan.n_steps, self.max_points)
+        width, block = 8 * len(COLUMNS), 1 << 16
+        with self.spool.open("rb") as f:
+            while data := f.read(width * block):
+                self._add(np.frombuffer(data, dtype=np.float64).reshape(-1, len(COLUMNS)))
+        self.spool.unlink()
+        self.spool = None
+
     def arrays(self) -> dict[str, np.ndarray | np.generic]:
         """Everything the file holds (also for tests): the columns, then the run's scalars and names."""
+        if self.spool is not None:
+            self._unspool()
         if len(self.pending):
             self._reduce(self.pending)
             self.pending = self.pending[:0]
@@ -143,6 +170,8 @@ class SeriesRecorder:
 
     def abort(self) -> None:
         discard(temp_path(self.path))
+        if self.spool is not None:
+            discard(self.spool)
 
 
 def _max_abs(a: np.ndarray) -> np.ndarray:

@@ -9,36 +9,24 @@ stops at the next chunk boundary: every file is still finished and valid, and su
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
-from contextlib import contextmanager, suppress
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from urvel import signals
-from urvel.atomic import write_text_atomic
 from urvel.errors import RunError
 from urvel.plan import Plan
-from urvel.recorders.summary import SummaryRecorder
-from urvel.runs.folders import RunFolder, claimed, describe
-from urvel.scenario import dump
+from urvel.runs.folders import RunFolder, claimed
+from urvel.runs.sinks import Outputs, Sinks, write_scenario
 from urvel.simulate import Simulator, group
-from urvel.streams import Chunk, Final
+from urvel.streams import Final
 
 __all__ = ["Outputs", "RunError", "RunResult", "run_plans", "write_scenario"]
 
 SWITCH_INTERVAL_S = 0.001  # see _switch_interval
-
-
-@dataclass(frozen=True)
-class Outputs:
-    """Which files a run writes."""
-
-    mcap: bool = True
-    rrd: bool = True
 
 
 @dataclass
@@ -47,24 +35,6 @@ class RunResult:
     out_dir: Path
     summary: dict
     interrupted: bool
-
-
-def _recorders(plan: Plan, out_dir: Path, outputs: Outputs) -> list:
-    # The Rerun SDK logs to stderr by itself (dozens of lines for one failed write): off, unless asked
-    # for. Read once, when rerun is first imported.
-    os.environ.setdefault("RUST_LOG", "off")
-    from urvel.recorders.series import SeriesRecorder  # series.npz: the decimated curves for figures
-
-    recs: list = [SeriesRecorder(plan, out_dir / "series.npz")]
-    if outputs.mcap:
-        from urvel.recorders.mcap import McapRecorder
-
-        recs.append(McapRecorder(plan, out_dir / "run.mcap"))
-    if outputs.rrd:
-        from urvel.recorders.rerun import RerunRecorder
-
-        recs.append(RerunRecorder(plan, out_dir / "run.rrd"))
-    return recs
 
 
 @contextmanager
@@ -112,69 +82,28 @@ def run_plans(
 def _run_batch(
     plans: list[Plan], runs: list[RunFolder], outputs: Outputs, stop: signals.Stop, on_chunk
 ) -> list[RunResult]:
-    summaries = [SummaryRecorder(p, r.tmp / "summary.json") for p, r in zip(plans, runs, strict=True)]
-    sinks: list[list] = []
-    try:
-        for p, r, s in zip(plans, runs, summaries, strict=True):
-            sinks.append([s, *_recorders(p, r.tmp, outputs)])
-    except OSError as exc:
-        _abort(sinks)
-        raise RunError(f"{runs[len(sinks)].shown}: cannot write: {describe(exc)}") from None
+    sinks = Sinks(plans, runs, outputs)
     sim = Simulator(plans)
     steps = iter(sim)
     start = time.perf_counter()
     try:
-        # The writers take a chunk on a second thread while the simulation steps the next one; at most
-        # one chunk is being written at a time, so memory stays flat and errors surface a chunk later.
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write") as writer:
-            writing: Future | None = None
-            for chunks in steps:
-                if writing is not None:
-                    writing.result()
-                writing = writer.submit(_write, sinks, chunks)
-                if on_chunk is not None:
-                    on_chunk(len(chunks[0]))
-                if stop.hit:
-                    break
-            if stop.hit and sim.steps_done == plans[0].n_steps:
-                for _ in steps:  # every step ran: let the loop end, so that the runs are complete
-                    pass
-            if writing is not None:
-                writing.result()
-        wall = time.perf_counter() - start
+        for chunks in steps:
+            sinks.write(chunks)
+            if on_chunk is not None:
+                on_chunk(len(chunks[0]))
+            if stop.hit:
+                break
+        if stop.hit and sim.steps_done == plans[0].n_steps:
+            for _ in steps:  # every step ran: let the loop end, so that the runs are complete
+                pass
         finals: Sequence[Final | None] = sim.final or [None] * len(plans)
-        results = []
-        for p, r, run_sinks, s, final in zip(plans, runs, sinks, summaries, finals, strict=True):
-            s.wall_time_s = wall / len(plans)
-            for sink in run_sinks[1:]:
-                sink.close(final)
-            write_scenario(p, r.tmp / "scenario.yaml")
-            s.close(final)
-            results.append(RunResult(p, r.shown, s.result(final), final is None))
-    except OSError as exc:
-        _abort(sinks)
-        raise RunError(f"{runs[0].shown}: write failed: {describe(exc)}") from None
+        summaries = sinks.close(plans, finals, time.perf_counter() - start)
     except BaseException:
-        _abort(sinks)
+        sinks.abort()
         raise
     for r in runs:
         r.commit()
-    return results
-
-
-def _write(sinks: list[list], chunks: list[Chunk]) -> None:
-    for run_sinks, chunk in zip(sinks, chunks, strict=True):
-        for sink in run_sinks:
-            sink.write(chunk)
-
-
-def _abort(sinks: list[list]) -> None:
-    """Close every writer's file; their temp folder is removed after (urvel.runs.folders)."""
-    for run_sinks in sinks:
-        for sink in run_sinks:
-            with suppress(Exception):  # a second error (the same full disk) must not hide the first
-                sink.abort()
-
-
-def write_scenario(plan: Plan, path: Path) -> None:
-    write_text_atomic(path, dump(plan.scenario))
+    return [
+        RunResult(p, r.shown, s, final is None)
+        for p, r, s, final in zip(plans, runs, summaries, finals, strict=True)
+    ]

@@ -16,14 +16,14 @@ from pydantic import ValidationError
 
 from urvel import __version__
 from urvel.scenario.badinput import ScenarioError, blame_override, first_error, nonfinite
-from urvel.scenario.models import Scenario, Weights
+from urvel.scenario.models import Event, Scenario, Weights
 from urvel.scenario.targets import JointsTarget, MatrixTarget, PoseTarget, Rotation
 from urvel.scenario.yaml_loader import describe, parse, read_text
 
 # the models are part of this module's interface (urvel.plan and the tests import them from here)
 __all__ = [
-    "JointsTarget", "MatrixTarget", "PoseTarget", "Rotation", "Scenario", "ScenarioError", "Weights",
-    "apply_overrides", "dump", "load", "parse_value", "read_yaml", "set_path", "validate",
+    "Event", "JointsTarget", "MatrixTarget", "PoseTarget", "Rotation", "Scenario", "ScenarioError", "Weights",
+    "apply_overrides", "dump", "load", "parse_value", "read_yaml", "set_path", "validate", "validate_event",
 ]  # fmt: skip
 
 
@@ -38,6 +38,17 @@ def validate(data: object, file: str) -> Scenario:
         return Scenario.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(file, *first_error(exc, data)) from None
+
+
+def validate_event(data: dict, source: str) -> Event:
+    """Validate one schedule event (a live session's change) as a scenario's would be: ScenarioError."""
+    bad = nonfinite(data)
+    if bad is not None:
+        raise ScenarioError(source, *bad)
+    try:
+        return Event.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(source, *first_error(exc, data)) from None
 
 
 def read_yaml(path: Path) -> Any:

@@ -183,11 +183,12 @@ class Event(Strict):
     lambda_: Lambda | None = Field(default=None, alias="lambda")
     weights: Weights | None = None
     reset: StrictBool | None = None
+    velocity_limit: Literal["clip", "scale"] | None = None
 
     @model_validator(mode="after")
     def _does_something(self) -> Event:
-        if self.target is None and self.lambda_ is None and self.weights is None and self.reset is None:
-            raise ValueError("an event needs at least one of target, lambda, weights, reset")
+        if all(v is None for v in (self.target, self.lambda_, self.weights, self.reset, self.velocity_limit)):
+            raise ValueError("an event needs at least one of target, lambda, weights, reset, velocity_limit")
         return self
 
 

@@ -66,7 +66,7 @@ class Simulator:
             if pending is not None:
                 yield self._deliver(*pending, rotations[share:])
         self.final = [
-            _final(p, q, g) for p, q, g in zip(plans, stepper.q_now(), stepper.goal_now(), strict=True)
+            final_state(p, q, g) for p, q, g in zip(plans, stepper.q_now(), stepper.goal_now(), strict=True)
         ]
 
     def _deliver(self, raw: Raw, k0: int, first_runs: Future, rotations_rest: np.ndarray) -> list[Chunk]:
@@ -80,27 +80,32 @@ class Simulator:
             m = control.Monitoring(
                 *(np.concatenate(ab) for ab in zip(first_runs.result(), rest, strict=True))
             )
-        n = raw.X.shape[1]
-        self.steps_done = k0 + n
-        steps = np.arange(k0, k0 + n, dtype=np.int64)
-        return [
-            Chunk(
-                step=steps,
-                t_ns=t_ns(steps, p.dt_s),
-                **{name: field[i] for name, field in raw.record.items()},
-                tool_xyzquat=raw.X[i],
-                J=raw.J[i],
-                sigma=m.sigma[i],
-                w=m.w[i],
-                w_position=m.w_position[i],
-                w_orientation=m.w_orientation[i],
-                kappa=m.kappa[i],
-            )
-            for i, p in enumerate(self.plans)
-        ]
+        self.steps_done = k0 + raw.X.shape[1]
+        return chunks_of(self.plans, raw, k0, m)
 
 
-def _final(plan: Plan, q: np.ndarray, goal: int) -> Final:
+def chunks_of(plans: list[Plan], raw: Raw, k0: int, m: control.Monitoring) -> list[Chunk]:
+    """Each run's Chunk of steps k0 … k0+n−1: what the loop recorded, its monitoring and time stamps."""
+    n = raw.X.shape[1]
+    steps = np.arange(k0, k0 + n, dtype=np.int64)
+    return [
+        Chunk(
+            step=steps,
+            t_ns=t_ns(steps, p.dt_s),
+            **{name: field[i] for name, field in raw.record.items()},
+            tool_xyzquat=raw.X[i],
+            J=raw.J[i],
+            sigma=m.sigma[i],
+            w=m.w[i],
+            w_position=m.w_position[i],
+            w_orientation=m.w_orientation[i],
+            kappa=m.kappa[i],
+        )
+        for i, p in enumerate(plans)
+    ]
+
+
+def final_state(plan: Plan, q: np.ndarray, goal: int) -> Final:
     """The state after the last step, q_N, where the final errors are measured."""
     kin = Kinematics(plan.robot)
     J, X = np.empty((6, plan.nv)), np.empty(7)

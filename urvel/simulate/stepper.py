@@ -68,6 +68,8 @@ class Stepper:
             run["K_position"], run["K_orientation"] = sw.K_position, sw.K_orientation
         if sw.reset is not None:
             run["reset"] = sw.reset
+        if sw.scale_limit is not None:
+            run["scale_limit"] = sw.scale_limit
 
     def q_now(self) -> list[np.ndarray]:
         return [q.copy() for q in self.runs["q"]]

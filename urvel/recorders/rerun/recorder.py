@@ -23,7 +23,7 @@ from urvel.atomic import commit, discard, temp_path
 from urvel.plan import Plan
 from urvel.recorders.pipe import PipedFile
 from urvel.recorders.rerun import layout
-from urvel.recorders.rerun.scene import log_scene, reach_m
+from urvel.recorders.rerun.scene import log_events, log_scene, reach_m
 from urvel.robots.chain import chain_of
 from urvel.rotations import quat_wxyz_from_matrices, xyzw_from_wxyz
 from urvel.scenario import dump
@@ -126,6 +126,7 @@ class RerunRecorder:
     def close(self, final: Final | None) -> None:
         """Flush, close the file and move it to its final name (an interrupted run's file is valid too)."""
         self._send_pending()
+        log_events(self.rec, self.plan)
         self.rec.flush()
         self.rec.disconnect()
         self._pipe.close()  # raises the OSError of a failed write (a full disk)

@@ -102,7 +102,6 @@ def log_scene(rec: rr.RecordingStream, plan: Plan, chain: Chain) -> None:
     colors = layout.series_colors(joints)
     for path, names in layout.series_names(joints).items():
         rec.log(path, rr.SeriesLines(names=names, colors=colors[path]), static=True)
-    _log_events(rec, plan)
 
 
 def _log_urdf_visuals(rec: rr.RecordingStream, robot: Robot) -> None:
@@ -157,8 +156,9 @@ def _drawable(visual: Visual, urdf_path: Path | None) -> bool:
     ).is_file()
 
 
-def _log_events(rec: rr.RecordingStream, plan: Plan) -> None:
-    """The schedule's switches as a text log, at the step where each applies."""
+def log_events(rec: rr.RecordingStream, plan: Plan) -> None:
+    """The schedule's switches as a text log, at the step where each applies (logged when the run ends,
+    once its schedule is final: a live session's grows as it goes)."""
     from urvel.streams import t_ns
 
     rows = []
@@ -172,6 +172,8 @@ def _log_events(rec: rr.RecordingStream, plan: Plan) -> None:
             what.append("weights changed")
         if ev.reset is not None:
             what.append(f"reset {'on' if ev.reset else 'off'}")
+        if ev.scale_limit is not None:
+            what.append(f"velocity limit: {'scale' if ev.scale_limit else 'clip'}")
         rows.append((ev.step, ", ".join(what)))
     if rows:
         steps = np.array([s for s, _ in rows], dtype=np.int64)

@@ -1,0 +1,129 @@
+"""The files of runs being stepped: each run's recorders, fed chunk by chunk on a writer thread.
+
+The writers take a chunk on a second thread while the loop steps the next one; at most one chunk is
+being written at a time, so memory stays flat and a write error surfaces a chunk later (as RunError,
+one line). ``close`` finishes every file of every run; after any failure ``abort`` drops them all, and
+the run folder's temp sibling is removed (urvel.runs.folders).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import suppress
+from dataclasses import dataclass
+from pathlib import Path
+
+from urvel.atomic import write_text_atomic
+from urvel.errors import RunError
+from urvel.plan import Plan
+from urvel.recorders.summary import SummaryRecorder
+from urvel.runs.folders import RunFolder, describe
+from urvel.scenario import dump
+from urvel.streams import Chunk, Final
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Which files a run writes (summary.json, scenario.yaml and series.npz always)."""
+
+    mcap: bool = True
+    rrd: bool = True
+
+
+def recorders(plan: Plan, out_dir: Path, outputs: Outputs, open_ended: bool = False) -> list:
+    """series.npz, then run.mcap and run.rrd as asked (``open_ended``: see SeriesRecorder)."""
+    # The Rerun SDK logs to stderr by itself (dozens of lines for one failed write): off, unless asked
+    # for. Read once, when rerun is first imported.
+    os.environ.setdefault("RUST_LOG", "off")
+    from urvel.recorders.series import SeriesRecorder  # series.npz: the decimated curves for figures
+
+    recs: list = [SeriesRecorder(plan, out_dir / "series.npz", open_ended=open_ended)]
+    if outputs.mcap:
+        from urvel.recorders.mcap import McapRecorder
+
+        recs.append(McapRecorder(plan, out_dir / "run.mcap"))
+    if outputs.rrd:
+        from urvel.recorders.rerun import RerunRecorder
+
+        recs.append(RerunRecorder(plan, out_dir / "run.rrd"))
+    return recs
+
+
+class Sinks:
+    """Every file of the runs ``plans``, written into their folders' temp siblings ``runs[i].tmp``."""
+
+    def __init__(self, plans: Sequence[Plan], runs: Sequence[RunFolder], outputs: Outputs, open_ended=False):
+        self.runs = runs
+        self.summaries = [
+            SummaryRecorder(p, r.tmp / "summary.json") for p, r in zip(plans, runs, strict=True)
+        ]
+        self.sinks: list[list] = []
+        try:
+            for p, r, s in zip(plans, runs, self.summaries, strict=True):
+                self.sinks.append([s, *recorders(p, r.tmp, outputs, open_ended)])
+        except OSError as exc:
+            self.abort()
+            raise RunError(f"{runs[len(self.sinks)].shown}: cannot write: {describe(exc)}") from None
+        except BaseException:
+            self.abort()
+            raise
+        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write")
+        self._writing: Future | None = None
+
+    def write(self, chunks: Sequence[Chunk]) -> None:
+        """Hand one chunk per run to the writer thread, once it has written the previous one."""
+        self._wait()
+        self._writing = self._writer.submit(self._write, chunks)
+
+    def _write(self, chunks: Sequence[Chunk]) -> None:
+        for run_sinks, chunk in zip(self.sinks, chunks, strict=True):
+            for sink in run_sinks:
+                sink.write(chunk)
+
+    def _wait(self) -> None:
+        if self._writing is not None:
+            try:
+                self._writing.result()
+            except OSError as exc:
+                raise RunError(f"{self.runs[0].shown}: write failed: {describe(exc)}") from None
+            finally:
+                self._writing = None
+
+    def close(self, plans: Sequence[Plan], finals: Sequence[Final | None], wall_time_s: float) -> list[dict]:
+        """Finish every file; ``plans``: the runs as they happened (a live session's schedule, its
+        length). Returns each run's summary."""
+        self._wait()
+        self._writer.shutdown()
+        results = []
+        try:
+            for p, r, run_sinks, s, final in zip(
+                plans, self.runs, self.sinks, self.summaries, finals, strict=True
+            ):
+                s.wall_time_s = wall_time_s / len(plans)
+                for sink in run_sinks:
+                    sink.plan = p
+                for sink in run_sinks[1:]:
+                    sink.close(final)
+                write_scenario(p, r.tmp / "scenario.yaml")
+                s.close(final)
+                results.append(s.result(final))
+        except OSError as exc:
+            raise RunError(f"{self.runs[0].shown}: write failed: {describe(exc)}") from None
+        return results
+
+    def abort(self) -> None:
+        """Close every writer's file; their temp folder is removed after (urvel.runs.folders)."""
+        with suppress(Exception):
+            self._wait()
+        if hasattr(self, "_writer"):
+            self._writer.shutdown()
+        for run_sinks in self.sinks:
+            for sink in run_sinks:
+                with suppress(Exception):  # a second error (the same full disk) must not hide the first
+                    sink.abort()
+
+
+def write_scenario(plan: Plan, path: Path) -> None:
+    write_text_atomic(path, dump(plan.scenario))
