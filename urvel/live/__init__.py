@@ -1,0 +1,58 @@
+"""``urvel live``: the closed loop run live, changed from a dashboard in the browser, and recorded.
+
+A session starts from a scenario's initial state (its own schedule is left out: the dashboard is the
+schedule), steps at a chosen speed against the wall clock (urvel.live.session), and takes changes from
+the page (urvel.live.page). When it ends (the page's stop, Ctrl-C, or ``--duration`` of sim time) its run
+folder is written as ``urvel run`` writes one, and its scenario.yaml is the session as an ordinary
+scenario: every change as a schedule event at the step where it took effect. Run again, that scenario
+gives the same summary.json and series.npz.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from urvel.live.session import LiveSession
+from urvel.plan import build_plan
+from urvel.runs.folders import claimed
+from urvel.runs.sinks import Outputs, Sinks
+from urvel.scenario import Scenario
+
+__all__ = ["LiveSession", "record", "session_for"]
+
+
+def session_for(
+    scenario: Scenario, file: str, base_dir: Path, speed: float | None, duration_s: float | None
+) -> LiveSession:
+    """A session of ``scenario`` without its schedule; ScenarioError for bad input, before anything runs."""
+    start = scenario.model_copy(update={"schedule": []})
+    plan = build_plan(start, file, base_dir)
+    max_steps = None if duration_s is None else round(duration_s / plan.dt_s)
+    return LiveSession(start, plan, speed, max_steps)
+
+
+def record(
+    session: LiveSession,
+    out_dir: Path,
+    outputs: Outputs = Outputs(),
+    should_stop: Callable[[], bool] = lambda: False,
+) -> dict | None:
+    """Run the session to its end, writing its folder; returns its summary (None: no step was run, and
+    nothing is written)."""
+    with claimed([out_dir]) as (run,):
+        sinks = Sinks([session.plan], [run], outputs, open_ended=True)
+        start = time.perf_counter()
+        try:
+            session.run(lambda chunk: sinks.write([chunk]), should_stop)
+            if session.loop.steps_done == 0:
+                sinks.abort()
+                return None
+            plan = build_plan(session.scenario_reached(), "<live session>", Path("."))
+            (summary,) = sinks.close([plan], [session.final(plan)], time.perf_counter() - start)
+        except BaseException:
+            sinks.abort()
+            raise
+        run.commit()
+    return summary
