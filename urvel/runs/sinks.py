@@ -30,6 +30,7 @@ class Outputs:
 
     mcap: bool = True
     rrd: bool = True
+    rerun_viewer: str | None = None  # also stream run.rrd to the Rerun viewer at this URL
 
 
 def recorders(plan: Plan, out_dir: Path, outputs: Outputs, open_ended: bool = False) -> list:
@@ -47,7 +48,7 @@ def recorders(plan: Plan, out_dir: Path, outputs: Outputs, open_ended: bool = Fa
     if outputs.rrd:
         from urvel.recorders.rerun import RerunRecorder
 
-        recs.append(RerunRecorder(plan, out_dir / "run.rrd"))
+        recs.append(RerunRecorder(plan, out_dir / "run.rrd", outputs.rerun_viewer))
     return recs
 
 

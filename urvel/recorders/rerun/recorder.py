@@ -45,9 +45,13 @@ def recording_id(plan: Plan) -> str:
 
 
 class RerunRecorder:
-    """Writes ``path`` (a .rrd) under a temp name, chunk by chunk; ``close`` renames it."""
+    """Writes ``path`` (a .rrd) under a temp name, chunk by chunk; ``close`` renames it.
 
-    def __init__(self, plan: Plan, path: Path):
+    ``viewer_url``: also stream to the Rerun viewer there (``rerun+http://HOST:PORT/proxy``), each chunk
+    as it comes (a live session), instead of in batches of ``SEND_STEPS``.
+    """
+
+    def __init__(self, plan: Plan, path: Path, viewer_url: str | None = None):
         self.plan, self.path, self.tmp = plan, Path(path), temp_path(Path(path))
         self.base = plan.robot.base_frame
         self.chain = chain_of(plan.robot.model)
@@ -55,9 +59,15 @@ class RerunRecorder:
         self._frame_columns: dict[tuple[str, int], pa.Array] = {}
         self._pending: list[Chunk] = []  # chunks not yet sent (see write)
         self._pending_steps = 0
+        self.send_steps = SEND_STEPS if viewer_url is None else 1
         self.rec = rr.RecordingStream(layout.APPLICATION_ID, recording_id=recording_id(plan))
         self._pipe = PipedFile(self.tmp)  # the SDK writes through it: see urvel/recorders/pipe.py
-        self.rec.save(self._pipe.fifo, default_blueprint=layout.blueprint(plan, reach_m(self.chain)))
+        blueprint = layout.blueprint(plan, reach_m(self.chain))
+        if viewer_url is None:
+            self.rec.save(self._pipe.fifo, default_blueprint=blueprint)
+        else:
+            sinks = (rr.FileSink(self._pipe.fifo), rr.GrpcSink(viewer_url))
+            self.rec.set_sinks(*sinks, default_blueprint=blueprint)
         self.rec.send_recording_name(plan.scenario.name)
         log_scene(self.rec, plan, self.chain)
 
@@ -68,7 +78,7 @@ class RerunRecorder:
         self._pipe.check()  # a failed write (full disk) stops the run now, not at close
         self._pending.append(c)
         self._pending_steps += len(c)
-        if self._pending_steps >= SEND_STEPS:
+        if self._pending_steps >= self.send_steps:
             self._send_pending()
 
     def _send_pending(self) -> None:
@@ -151,6 +161,18 @@ def manipulability_ellipsoid(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     eigval, U = np.linalg.eigh(Jp @ np.swapaxes(Jp, 1, 2))
     U[np.linalg.det(U) < 0, :, 2] *= -1.0  # a rotation, not a reflection
     return quat_wxyz_from_matrices(U), np.sqrt(np.clip(eigval, 0.0, None))
+
+
+def spawn_viewer(port: int) -> str:
+    """Start the Rerun viewer of this environment, listening on 127.0.0.1:``port``; returns its URL."""
+    exe = Path(sys.executable).with_name("rerun")
+    rr.spawn(
+        port=port,
+        connect=False,
+        hide_welcome_screen=True,
+        executable_path=str(exe) if exe.is_file() else None,
+    )
+    return f"rerun+http://127.0.0.1:{port}/proxy"
 
 
 def view(path: Path) -> int:
