@@ -36,6 +36,7 @@ $(VENV)/.bench-installed: $(STAMP)
 
 bench: $(VENV)/.bench-installed  ## speed and memory benchmark, with the peer libraries: prints ratios, writes bench.json
 	$(BIN)/python tests/bench/bench.py
+	$(BIN)/python tests/bench/bench_live.py
 
 clean:  ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .ruff_cache .mypy_cache

@@ -60,6 +60,7 @@ class LiveSession:
         self.paused = False
         self.stopped = False
         self.log: list[Logged] = []
+        self.wall_s = 0.0  # how long ``run`` ran [s]
         self._queue: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
         self._weights = scenario.controller.weights
         self._lam = plan.lam
@@ -88,7 +89,8 @@ class LiveSession:
 
     def run(self, on_chunk: Callable[[Chunk], None], should_stop: Callable[[], bool] = lambda: False) -> None:
         """Step until ``stop``, ``should_stop()`` (a signal) or ``max_steps``."""
-        wall0, step0 = time.perf_counter(), 0  # the pacing's anchor
+        started = wall0 = time.perf_counter()
+        step0 = 0  # the pacing's anchor: step0 at wall0
         pending: list[Chunk] = []
         last_write = wall0
         while True:
@@ -123,6 +125,7 @@ class LiveSession:
             self._tick(now, chunk)
         if pending:
             on_chunk(concat(pending) if len(pending) > 1 else pending[0])
+        self.wall_s = time.perf_counter() - started
         self.stopped = True
         self.readout = self._readout(None)
 
