@@ -8,6 +8,7 @@ The simulation then reads only plain arrays.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,7 @@ from urvel.scenario import (
     Scenario,
     ScenarioError,
     Weights,
+    dump,
 )
 
 
@@ -80,6 +82,11 @@ class Plan:
     @property
     def nv(self) -> int:
         return self.robot.nv
+
+    @cached_property
+    def scenario_yaml(self) -> str:
+        """The resolved scenario as scenario.yaml holds it (urvel.scenario.dump), made once per plan."""
+        return dump(self.scenario)
 
 
 def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:

@@ -20,7 +20,6 @@ from urvel.errors import RunError
 from urvel.plan import Plan
 from urvel.recorders.summary import SummaryRecorder
 from urvel.runs.folders import RunFolder, describe
-from urvel.scenario import dump
 from urvel.streams import Chunk, Final
 
 
@@ -127,4 +126,4 @@ class Sinks:
 
 
 def write_scenario(plan: Plan, path: Path) -> None:
-    write_text_atomic(path, dump(plan.scenario))
+    write_text_atomic(path, plan.scenario_yaml)

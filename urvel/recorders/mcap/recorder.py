@@ -148,12 +148,11 @@ class McapRecorder:
 
     def close(self, final: Final | None) -> None:
         """Finish the file (also for an interrupted run, ``final`` None) and move it to its final name."""
-        from urvel.scenario import dump
 
         self._file.add_metadata(
             "urvel",
             {
-                "scenario": dump(self.plan.scenario),
+                "scenario": self.plan.scenario_yaml,
                 "version": urvel.__version__,
                 "steps": str(self._steps),
                 "complete": "true" if final is not None else "false",

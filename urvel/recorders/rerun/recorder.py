@@ -26,7 +26,6 @@ from urvel.recorders.rerun import layout
 from urvel.recorders.rerun.scene import log_events, log_scene, reach_m
 from urvel.robots.chain import chain_of
 from urvel.rotations import quat_wxyz_from_matrices, xyzw_from_wxyz
-from urvel.scenario import dump
 from urvel.streams import Chunk, Final, concat
 
 ELLIPSOID_SCALE_M = 0.15  # ellipsoid half-size per singular value of J_p [m per (m/s)/(rad/s)]
@@ -40,7 +39,7 @@ def recording_id(plan: Plan) -> str:
     The same scenario gives the same id (reproducible runs); sweep variants differ in their resolved
     scenario, so each gets its own.
     """
-    digest = hashlib.sha256(dump(plan.scenario).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(plan.scenario_yaml.encode()).hexdigest()[:16]
     return f"{plan.scenario.name}-{digest}"
 
 
