@@ -185,7 +185,11 @@ def schema() -> None:
 
     from urvel.scenario import Scenario
 
-    typer.echo(json.dumps(Scenario.model_json_schema(by_alias=True), indent=2))
+    schema = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        **Scenario.model_json_schema(by_alias=True),
+    }
+    typer.echo(json.dumps(schema, indent=2))
 
 
 @app.command()

@@ -14,9 +14,18 @@ import re
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, BeforeValidator, Discriminator, Field, Strict, Tag
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    Discriminator,
+    Field,
+    Strict,
+    Tag,
+    WithJsonSchema,
+)
 
-from urvel.scenario.angles import AngleError, parse_number
+from urvel.scenario.angles import MAX_CHARS, AngleError, parse_number
 
 MAX_ANGLE_RAD = 100.0  # about 16 turns; UR joints span ±2π
 MAX_POSITION_M = 10.0  # the longest reach of a UR (the UR20) is 1.75 m
@@ -63,7 +72,25 @@ def _angle(value: object) -> float:
         raise ValueError(str(exc)) from None
 
 
-Angle = Annotated[float, BeforeValidator(_angle), Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD)]
+# What an editor checks an angle against: a number, or a string of the expression's characters (the
+# parser, urvel.scenario.angles, is the judge; this pattern only keeps an editor from underlining it).
+ANGLE_PATTERN = r"^\s*(?:[-+*/().0-9eE\s]|pi|tau)+(?:\s*deg)?\s*$"
+ANGLE_JSON_SCHEMA = {
+    "anyOf": [
+        {"type": "number", "minimum": -MAX_ANGLE_RAD, "maximum": MAX_ANGLE_RAD},
+        {"type": "string", "maxLength": MAX_CHARS, "pattern": ANGLE_PATTERN},
+    ]
+}
+ANGLE_HELP = (
+    f"each a number [rad] within ±{MAX_ANGLE_RAD:g} or an expression: pi/2, -pi/3, 2*pi/3, 90deg "
+    "(180 is 180 rad: write 180deg for degrees)"
+)
+Angle = Annotated[
+    float,
+    BeforeValidator(_angle),
+    Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD),
+    WithJsonSchema(ANGLE_JSON_SCHEMA),
+]
 Vec3 = Annotated[list[Real], Field(min_length=3, max_length=3)]
 Vec4 = Annotated[list[Real], Field(min_length=4, max_length=4)]
 Mat3 = Annotated[list[Vec3], Field(min_length=3, max_length=3)]

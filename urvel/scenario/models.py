@@ -22,6 +22,7 @@ from pydantic import (
 from urvel.robots.registry import REGISTRY
 from urvel.scenario.badinput import Located
 from urvel.scenario.fields import (
+    ANGLE_HELP,
     MAX_LAMBDA,
     MAX_STEPS,
     Configuration,
@@ -45,19 +46,28 @@ from urvel.scenario.targets import JointsTarget, Strict, Target
 
 
 class JointLimits(Strict):
-    lower: Joints = Field(description="[rad], each within ±100 rad")
-    upper: Joints = Field(description="[rad], each within ±100 rad")
+    lower: Joints = Field(description=f"[rad] the lowest angle of each joint; {ANGLE_HELP}")
+    upper: Joints = Field(description=f"[rad] the highest angle of each joint; {ANGLE_HELP}")
 
 
 class RobotSpec(Strict):
-    model: str | None = None  # a registry name; default ur3e unless urdf is given
-    urdf: Path | None = None
-    base_frame: str = "base_link"
-    tool_frame: str = "tool0"
+    model: str | None = Field(
+        default=None,
+        description=f"a built-in model: {', '.join(REGISTRY)} (urvel robots lists them); default ur3e unless urdf is given",
+    )
+    urdf: Path | None = Field(
+        default=None, description="the URDF file of any other arm, relative to the scenario file"
+    )
+    base_frame: str = Field(
+        default="base_link", description="the frame goal poses are given in: a link fixed to the root"
+    )
+    tool_frame: str = Field(default="tool0", description="the frame the controller drives to the goals")
     joint_velocity_limit: JointSpeedLimit | None = Field(
         default=None, description="[rad/s] in (0, 100], one value or one per joint; default: the model's own"
     )
-    joint_position_limits: JointLimits | None = None  # [rad]; default: the model's own
+    joint_position_limits: JointLimits | None = Field(
+        default=None, description="[rad] {lower: [...], upper: [...]}; default: the model's own"
+    )
 
     @field_validator("urdf")
     @classmethod
@@ -98,7 +108,7 @@ class Simulation(Strict):
     )
     initial: Configuration = Field(
         default_factory=lambda: [0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0],
-        description="[rad], each within ±100 rad, or the name of a singular entry or joints target",
+        description=f"[rad] the configuration at t = 0, or the name of a singular entry or joints target; {ANGLE_HELP}",
     )
 
     @model_validator(mode="after")
@@ -116,15 +126,20 @@ class Simulation(Strict):
 
 
 class Adaptive(Strict):
-    lambda_max: LambdaMax = Field(default=0.1, description="λ at σ_min = 0, in (0, 10]")
-    sigma_threshold: SigmaThreshold = Field(default=0.05, description="σ below which λ rises, in (0, 10]")
+    lambda_max: LambdaMax = Field(default=0.1, description="[-] λ at σ_min = 0, in (0, 10]")
+    sigma_threshold: SigmaThreshold = Field(
+        default=0.05,
+        description="[-] σ_min below which λ rises (σ of J, as σ_min in urvel check), in (0, 10]",
+    )
 
 
 class AdaptiveDamping(Strict):
-    adaptive: Adaptive
+    adaptive: Adaptive = Field(
+        description="λ rises from 0 to lambda_max as σ_min falls below sigma_threshold"
+    )
 
 
-_WEIGHT_HELP = "diagonal (every entry ≥ 0) or a symmetric positive semi-definite 3x3; entries within ±1000 [1/s]; not both gains zero"
+_WEIGHT_HELP = "[1/s] a diagonal (every entry ≥ 0) or a symmetric positive semi-definite 3x3; entries within ±1000 [1/s]; not both gains zero"
 
 
 class Weights(Strict):
@@ -164,25 +179,36 @@ Damping = Annotated[
 
 class Controller(Strict):
     lambda_: Lambda = Field(
-        default=0.05, alias="lambda", description=f"damping λ in [0, {MAX_LAMBDA:g}]; 0 is undamped"
+        default=0.05,
+        alias="lambda",
+        description=f"[-] damping λ in Jᵀ(JJᵀ + 2λ²I)⁻¹, in [0, {MAX_LAMBDA:g}]; 0 is undamped",
     )
-    damping: Damping = "constant"
-    weights: Weights = Field(default_factory=Weights)
-    velocity_limit: Literal["clip", "scale"] = "clip"
+    damping: Damping = Field(
+        default="constant", description="constant (λ as given) or {adaptive: {lambda_max, sigma_threshold}}"
+    )
+    weights: Weights = Field(
+        default_factory=Weights, description="[1/s] the gains K_position, K_orientation on the pose error"
+    )
+    velocity_limit: Literal["clip", "scale"] = Field(
+        default="clip",
+        description="clip: each joint speed to its limit (the exercise); scale: all of them, keeping the direction",
+    )
     reset_gain: Gain = Field(
         default=1.0, description="[1/s] in (0, 1000]: u = g·(q_reset − q) while reset is on"
     )
     reset_configuration: Joints | None = Field(
-        default=None, description="[rad], each within ±100 rad; default q = 0"
+        default=None, description=f"[rad] q_reset, where reset drives the joints; default q = 0; {ANGLE_HELP}"
     )
 
 
 class Event(Strict):
-    at: Time = Field(description="[s], in [0, duration)")
-    target: str | None = None
-    lambda_: Lambda | None = Field(default=None, alias="lambda")
-    weights: Weights | None = None
-    reset: StrictBool | None = None
+    at: Time = Field(description="[s] when the switch applies, in [0, duration)")
+    target: str | None = Field(default=None, description="the goal from now on: a target or singular name")
+    lambda_: Lambda | None = Field(default=None, alias="lambda", description="[-] damping λ from now on")
+    weights: Weights | None = Field(default=None, description="[1/s] K_position, K_orientation from now on")
+    reset: StrictBool | None = Field(
+        default=None, description="true: drive the joints to reset_configuration; false: back to the goal"
+    )
 
     @model_validator(mode="after")
     def _does_something(self) -> Event:
@@ -192,23 +218,45 @@ class Event(Strict):
 
 
 class Tolerance(Strict):
-    position: ToleranceM = Field(default=1.0e-3, description="[m] in (0, 10]")
-    orientation: ToleranceRad = Field(default=1.0e-2, description="[rad] in (0, π]")
+    position: ToleranceM = Field(
+        default=1.0e-3, description="[m] ‖e_pos‖ below which a goal is reached, in (0, 10]"
+    )
+    orientation: ToleranceRad = Field(
+        default=1.0e-2, description="[rad] θ = ‖e_ori‖ below which a goal is reached, in (0, π]"
+    )
 
 
 class Scenario(Strict):
     name: str = Field(
         default="scenario", description="names the output folder: letters, digits, _ - ., at most 100"
     )
-    robot: RobotSpec = Field(default_factory=RobotSpec)
-    simulation: Simulation = Field(default_factory=Simulation)
-    controller: Controller = Field(default_factory=Controller)
-    targets: dict[str, Target] = Field(default_factory=dict)
-    singular: dict[str, Joints] = Field(default_factory=dict, description="[rad], each within ±100 rad")
-    schedule: list[Event] = Field(default_factory=list)
-    tolerance: Tolerance = Field(default_factory=Tolerance)
-    sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(default_factory=dict)
-    urvel_version: str | None = None  # written into resolved scenarios; ignored on load
+    robot: RobotSpec = Field(default_factory=RobotSpec, description="the arm: a built-in model or a URDF")
+    simulation: Simulation = Field(
+        default_factory=Simulation, description="[s] the step dt, the duration and the initial configuration"
+    )
+    controller: Controller = Field(
+        default_factory=Controller, description="the control law's settings (docs/control-law.md)"
+    )
+    targets: dict[str, Target] = Field(
+        default_factory=dict,
+        description="[m] goal poses of tool0 in base_link by name: {joints}, {position, rotation} or {matrix}",
+    )
+    singular: dict[str, Joints] = Field(
+        default_factory=dict,
+        description=f"[rad] singular configurations by name, usable as goals; {ANGLE_HELP}",
+    )
+    schedule: list[Event] = Field(
+        default_factory=list, description="[s] the dashboard's switches: {at, target, lambda, weights, reset}"
+    )
+    tolerance: Tolerance = Field(
+        default_factory=Tolerance, description="[m], [rad] the thresholds for reached"
+    )
+    sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(
+        default_factory=dict, description="axes for urvel sweep: a dotted path to its list of values"
+    )
+    urvel_version: str | None = Field(
+        default=None, description="written into resolved scenarios; ignored on load"
+    )
 
     @field_validator("name")
     @classmethod

@@ -11,7 +11,18 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
 
-from urvel.scenario.fields import MAX_POSITION_M, Angle, AngleVec3, Joints, Mat3, Mat4, Position, Vec3, Vec4
+from urvel.scenario.fields import (
+    ANGLE_HELP,
+    MAX_POSITION_M,
+    Angle,
+    AngleVec3,
+    Joints,
+    Mat3,
+    Mat4,
+    Position,
+    Vec3,
+    Vec4,
+)
 
 
 class Strict(BaseModel):
@@ -26,8 +37,8 @@ def _check_rotation_matrix(m: list[list[float]]) -> list[list[float]]:
 
 
 class AxisAngle(Strict):
-    axis: Vec3
-    angle: Angle
+    axis: Vec3 = Field(description="[-] the rotation axis in base_link, non-zero (normalised by urvel)")
+    angle: Angle = Field(description=f"[rad] about the axis, right-handed; {ANGLE_HELP}")
 
     @field_validator("axis")
     @classmethod
@@ -39,15 +50,28 @@ class AxisAngle(Strict):
 
 SequenceStep = Annotated[tuple[Literal["x", "y", "z"], Angle], Field()]
 
+RPY_HELP = (
+    "[rad] [roll, pitch, yaw] about the fixed axes x, y, z (ROS): R = Rz(yaw)·Ry(pitch)·Rx(roll); "
+    "MATLAB: eul2rotm([yaw pitch roll], 'ZYX'), the reversed order"
+)
+SEQUENCE_HELP = (
+    "[rad] elementary rotations [[axis, angle], ...], post-multiplied left to right, each about the "
+    "current (moving) axes: [[z, a], [x, b]] is R = Rz(a)·Rx(b), MATLAB trotz(a)*trotx(b)"
+)
+
 
 class Rotation(Strict):
     """Exactly one rotation form: rpy, quaternion [w, x, y, z], axis_angle, matrix or sequence."""
 
-    rpy: AngleVec3 | None = None
-    quaternion: Vec4 | None = None  # [w, x, y, z]
-    axis_angle: AxisAngle | None = None
-    matrix: Mat3 | None = None
-    sequence: list[SequenceStep] | None = None
+    rpy: AngleVec3 | None = Field(default=None, description=RPY_HELP)
+    quaternion: Vec4 | None = Field(
+        default=None, description="[-] [w, x, y, z], scalar first, unit to 1e-6; MATLAB quat2rotm([w x y z])"
+    )
+    axis_angle: AxisAngle | None = Field(
+        default=None, description="{axis, angle [rad]}: MATLAB axang2rotm([axis angle])"
+    )
+    matrix: Mat3 | None = Field(default=None, description="[-] 3x3 rotation, orthonormal with det +1 to 1e-6")
+    sequence: list[SequenceStep] | None = Field(default=None, description=SEQUENCE_HELP)
 
     @model_validator(mode="after")
     def _one_form(self) -> Rotation:
@@ -68,17 +92,23 @@ class Rotation(Strict):
 
 
 class JointsTarget(Strict):
-    joints: Joints = Field(description="[rad], each within ±100 rad (or an expression such as pi/2, 90deg)")
+    joints: Joints = Field(
+        description=f"[rad] one angle per joint; the goal is their forward kinematics; {ANGLE_HELP}"
+    )
     # the goal is the forward kinematics of this configuration
 
 
 class PoseTarget(Strict):
-    position: Position = Field(description="[m], tool0 origin in base_link; each coordinate within ±10 m")
-    rotation: Rotation
+    position: Position = Field(description="[m] tool0 origin in base_link; each coordinate within ±10 m")
+    rotation: Rotation = Field(
+        description="the tool0 orientation in base_link: exactly one of rpy, quaternion, axis_angle, matrix, sequence"
+    )
 
 
 class MatrixTarget(Strict):
-    matrix: Mat4 = Field(description="4x4 pose; its translation within ±10 m")
+    matrix: Mat4 = Field(
+        description="[m] 4x4 homogeneous pose of tool0 in base_link, last row 0 0 0 1; translation [m] within ±10 m"
+    )
 
     @field_validator("matrix")
     @classmethod
