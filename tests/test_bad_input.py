@@ -71,7 +71,7 @@ CASES = {
     "matrix translation": (_replace("t2: {position: [0.25, 0.15, 0.30], rotation: {rpy: [pi, 0, pi/2]}}",
                                     "t2: {matrix: [[1,0,0,1e300],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}"), [],
                            f"error: {F}: targets.t2.matrix.0.3: Input should be less than or equal to 1000000"),
-    "angle 1e300": (_replace("[0.3, -1.2,", "[1e300, -1.2,"), [], f"error: {F}: targets.t1.joints.0: Input should be less than or equal to 100"),
+    "angle 1e300": (_replace("[0.3, -1.2,", "[1e300, -1.2,"), [], f"error: {F}: targets.t1.joints.0: 1e+300 rad is beyond ±100 rad"),
     "lambda too large": (GOOD, ["--set", "controller.lambda=1e300"], f"error: {F}: --set controller.lambda: Input should be less than or equal to 10"),
     "weight too large": (_replace("position: [1.0, 1.0, 1.0]", "position: [1e300, 1.0, 1.0]"), [],
                          f"error: {F}: controller.weights.position.0: Input should be less than or equal to 1000"),

@@ -119,9 +119,13 @@ def load_plan(scenario: Path | None, overrides: list[str] | None):
     from urvel import scenario as sc
     from urvel.plan import build_plan
     from urvel.scenario.badinput import blame_override
+    from urvel.scenario.large_angles import large_angle_warning
 
     path = scenario or default_scenario()
     model, _ = sc.load(path, overrides or [])
+    warning = large_angle_warning(model, str(path))
+    if warning is not None:  # valid, so the run goes on; but 180 is rarely meant as 180 rad
+        typer.echo(warning, err=True)
     try:
         return build_plan(model, str(path), path.parent)
     except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
@@ -151,7 +155,7 @@ def run(
     with signals.deferred() as stop:
         (result,) = run_plans([plan], [out_dir], Outputs(mcap=mcap, rrd=rrd))
     if not quiet:
-        run_table(result.summary, out_dir)
+        run_table(result.summary, out_dir, plan)
     if result.interrupted:
         typer.echo(f"interrupted after {result.summary['steps']} of {plan.n_steps} steps", err=True)
         raise typer.Exit(signals.exit_code(stop.signum))

@@ -77,6 +77,11 @@ class DH:
     d5: float
     d6: float
 
+    @property
+    def reach_bound_m(self) -> float:
+        """An upper bound on the tool0 distance from the shoulder (0, 0, d1): the summed link lengths [m]."""
+        return abs(self.a2) + abs(self.a3) + self.d4 + self.d5 + self.d6
+
     def rows(self) -> list[tuple[float, float, float]]:
         """(d [m], a [m], α [rad]) per joint, in chain order."""
         d = (self.d1, 0.0, 0.0, self.d4, self.d5, self.d6)
@@ -97,6 +102,7 @@ class Entry:
     velocity_limit_rad_s: tuple[float, ...]
     urdf_name: str | None = None
     unlimited: tuple[int, ...] = ()  # joints (0-based) that turn without position limit (continuous)
+    datasheet_reach_m: float | None = None  # the reach Universal Robots' datasheet gives
 
 
 _SPEED_UR3 = _deg(180, 180, 180, 360, 360, 360)
@@ -111,25 +117,44 @@ REGISTRY: dict[str, Entry] = {
         _SPEED_UR3,
         "ur3_robot.urdf",
         unlimited=(5,),
+        datasheet_reach_m=0.5,
     ),
     "ur5": Entry(
         "example-robot-data",
         DH(0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823),
         _SPEED_UR5,
         "ur5_robot.urdf",
+        datasheet_reach_m=0.85,
     ),
     "ur10": Entry(
         "example-robot-data",
         DH(0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922),
         _SPEED_UR10,
         "ur10_robot.urdf",
+        datasheet_reach_m=1.3,
     ),
-    "ur3e": Entry("dh", DH(0.15185, -0.24355, -0.2132, 0.13105, 0.08535, 0.0921), _SPEED_UR3, unlimited=(5,)),
-    "ur5e": Entry("dh", DH(0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996), _SPEED_UR5),
-    "ur10e": Entry("dh", DH(0.1807, -0.6127, -0.57155, 0.17415, 0.11985, 0.11655), _SPEED_UR10),
-    "ur16e": Entry("dh", DH(0.1807, -0.4784, -0.36, 0.17415, 0.11985, 0.11655), _SPEED_UR10),
-    "ur20": Entry("dh", DH(0.2363, -0.862, -0.7287, 0.201, 0.1593, 0.1543), _SPEED_UR20),
-    "ur30": Entry("dh", DH(0.2363, -0.637, -0.5037, 0.201, 0.1593, 0.1543), _SPEED_UR20),
+    "ur3e": Entry(
+        "dh",
+        DH(0.15185, -0.24355, -0.2132, 0.13105, 0.08535, 0.0921),
+        _SPEED_UR3,
+        unlimited=(5,),
+        datasheet_reach_m=0.5,
+    ),
+    "ur5e": Entry(
+        "dh", DH(0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996), _SPEED_UR5, datasheet_reach_m=0.85
+    ),
+    "ur10e": Entry(
+        "dh", DH(0.1807, -0.6127, -0.57155, 0.17415, 0.11985, 0.11655), _SPEED_UR10, datasheet_reach_m=1.3
+    ),
+    "ur16e": Entry(
+        "dh", DH(0.1807, -0.4784, -0.36, 0.17415, 0.11985, 0.11655), _SPEED_UR10, datasheet_reach_m=0.9
+    ),
+    "ur20": Entry(
+        "dh", DH(0.2363, -0.862, -0.7287, 0.201, 0.1593, 0.1543), _SPEED_UR20, datasheet_reach_m=1.75
+    ),
+    "ur30": Entry(
+        "dh", DH(0.2363, -0.637, -0.5037, 0.201, 0.1593, 0.1543), _SPEED_UR20, datasheet_reach_m=1.3
+    ),
 }
 
 

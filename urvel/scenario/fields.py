@@ -66,10 +66,15 @@ JointSpeed = Annotated[float, Strict(), bounds(le=MAX_JOINT_SPEED_RAD_S, gt=0.0)
 
 
 def _angle(value: object) -> float:
+    """The angle [rad] within ±MAX_ANGLE_RAD; beyond, an error that suggests ``deg`` if it fits in degrees."""
     try:
-        return parse_number(value)
+        angle = parse_number(value)
     except AngleError as exc:
         raise ValueError(str(exc)) from None
+    if abs(angle) > MAX_ANGLE_RAD:
+        hint = f" (for degrees, write {value}deg)" if abs(math.radians(angle)) <= MAX_ANGLE_RAD else ""
+        raise ValueError(f"{angle:g} rad is beyond ±{MAX_ANGLE_RAD:g} rad{hint}")
+    return angle
 
 
 # What an editor checks an angle against: a number, or a string of the expression's characters (the
@@ -87,8 +92,7 @@ ANGLE_HELP = (
 )
 Angle = Annotated[
     float,
-    BeforeValidator(_angle),
-    Field(ge=-MAX_ANGLE_RAD, le=MAX_ANGLE_RAD),
+    BeforeValidator(_angle),  # bounds included; the schema states them for editors
     WithJsonSchema(ANGLE_JSON_SCHEMA),
 ]
 Vec3 = Annotated[list[Real], Field(min_length=3, max_length=3)]
