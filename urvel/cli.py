@@ -197,8 +197,9 @@ def schema() -> None:
 
 
 @app.command()
+@guarded
 def view(path: Annotated[Path, typer.Argument(metavar="RRD", help="A .rrd recording.")]) -> None:
-    """Open a recording in the Rerun viewer shipped with rerun-sdk."""
+    """Open a recording in the Rerun viewer shipped with rerun-sdk (exit 1, with a hint, if it cannot)."""
     if not path.is_file():
         raise fail(f"{path}: file not found", 2)
     from urvel.recorders.rerun import view as open_viewer
@@ -263,8 +264,11 @@ def sweep(
 
 @app.command()
 @guarded
-def report(folder: Annotated[Path, typer.Argument(metavar="FOLDER", help="A run or sweep folder.")]) -> None:
+def report(
+    folder: Annotated[Path, typer.Argument(metavar="FOLDER", help="A run or sweep folder.")],
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
+) -> None:
     """Rebuild the table, sweep.csv, figures and report.md of a run or sweep folder, without re-running."""
     from urvel.analysis.report import build
 
-    build(folder)
+    build(folder, table=not quiet)

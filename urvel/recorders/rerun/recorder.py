@@ -11,8 +11,6 @@ through a FIFO (``recorders/pipe.py``), so that a full disk is an OSError here, 
 from __future__ import annotations
 
 import hashlib
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -150,8 +148,3 @@ def manipulability_ellipsoid(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     eigval, U = np.linalg.eigh(Jp @ np.swapaxes(Jp, 1, 2))
     U[np.linalg.det(U) < 0, :, 2] *= -1.0  # a rotation, not a reflection
     return quat_wxyz_from_matrices(U), np.sqrt(np.clip(eigval, 0.0, None))
-
-
-def view(path: Path) -> int:
-    """Open a .rrd in the Rerun viewer that rerun-sdk ships (the ``rerun`` of this environment)."""
-    return subprocess.call([sys.executable, "-m", "rerun_cli", str(path)])
