@@ -22,8 +22,8 @@ from urvel.recorders.rerun.recorder import (
     RerunRecorder,
     manipulability_ellipsoid,
     recording_id,
-    view,
 )
+from urvel.recorders.rerun.viewer import viewer_command
 from urvel.robots import ur_description_dir
 from urvel.robots.chain import chain_of
 from urvel.rotations import homogeneous, matrices_from_quat_wxyz, wxyz_from_xyzw
@@ -170,9 +170,10 @@ def test_sim_time_is_the_integer_nanosecond_time(tmp_path):
 
 
 def test_series_lines_name_every_joint(ur5):
-    """q and qd carry one named line per joint, in the robot's joint order."""
+    """q and qd carry one named line per joint (its name without _joint), in the robot's joint order."""
     for entity in ("/q", "/qd"):
-        assert static_value(ur5.path, entity, "SeriesLines:names") == list(ur5.plan.robot.joint_names)
+        names = static_value(ur5.path, entity, "SeriesLines:names")
+        assert names == [j.removesuffix("_joint") for j in ur5.plan.robot.joint_names]
 
 
 def test_tool_transform_is_the_simulated_tool_pose(recorded):
@@ -241,7 +242,7 @@ def test_goal_frames_are_labelled_at_their_poses(recorded):
     plan = recorded.plan
     for name, singular, T in zip(plan.goal_names, plan.goal_is_singular, plan.base_from_goal, strict=True):
         entity = f"/{'singular' if singular else 'targets'}/{name}"
-        assert static_value(recorded.path, entity, "Points3D:labels") == [name]
+        assert static_value(recorded.path, f"{entity}/label", "Points3D:labels") == [name]
         xyz = static_value(recorded.path, entity, "Transform3D:translation")[0]
         np.testing.assert_allclose(xyz, T[:3, 3], atol=1e-6)
         quat = np.array(static_value(recorded.path, entity, "Transform3D:quaternion")[0])
@@ -357,12 +358,9 @@ def test_urdf_without_visuals_still_draws_a_robot(tmp_path):
     assert static_value(tmp_path / "run.rrd", "/robot/skeleton/upper_arm_link", "LineStrips3D:strips")
 
 
-def test_view_runs_this_environments_rerun_viewer(monkeypatch, tmp_path):
+def test_view_runs_this_environments_rerun_viewer(tmp_path):
     """`view` launches a rerun executable that exists here and is the SDK's own version (0.41)."""
-    calls = []
-    monkeypatch.setattr(subprocess, "call", lambda cmd: calls.append(cmd) or 0)
-    assert view(tmp_path / "run.rrd") == 0
-    (cmd,) = calls
+    cmd = viewer_command(tmp_path / "run.rrd")
     assert cmd[-1] == str(tmp_path / "run.rrd")
     env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path / "c"), "XDG_DATA_HOME": str(tmp_path / "d")}
     version = subprocess.run([*cmd[:-1], "--version"], env=env, capture_output=True, text=True, timeout=60)
@@ -379,3 +377,48 @@ def test_each_plotted_line_has_its_own_colour_and_a_joint_keeps_it_across_plots(
     assert colors["q"] == colors["qd"] == colors["u"]
     shared = colors["manipulability/position"] + colors["manipulability/full"] + colors["sigma_min"]
     assert len(set(shared)) == 3  # the three lines of the "w_position, w, σ_min" plot
+
+
+def test_goal_labels_near_each_other_sit_at_different_heights():
+    """Goals closer than LABEL_NEAR·size get labels on different levels; a lone goal's label is lifted too."""
+    from urvel.recorders.rerun.scene import LABEL_LIFT, LABEL_NEAR, label_heights_m
+
+    size = 1.0
+    goals = np.array([[0.3, 0.2, 0.2], [0.35, 0.25, 0.2], [0.32, 0.18, 0.25], [-0.5, -0.5, 0.2]])
+    heights = label_heights_m(goals, size)
+    for i in range(len(goals)):
+        for j in range(i):
+            if np.linalg.norm(goals[i] - goals[j]) < LABEL_NEAR * size:
+                assert abs(heights[i] - heights[j]) > 1e-9, (i, j)
+    assert heights[3] == pytest.approx(LABEL_LIFT * size)  # far from the others: the lowest level
+
+
+def test_error_arrow_is_zero_while_reset_is_on(tmp_path):
+    """During a reset the arrow would point at the old goal: its vectors are zero exactly where reset is on."""
+    data = scenario("ur3e")
+    data["schedule"] = [{"at": 0.0, "target": "t1"}, {"at": 0.2, "reset": True}]
+    plan = build_plan(validate(data, "test.yaml"))
+    recorder = RerunRecorder(plan, tmp_path / "run.rrd")
+    sim = Simulator([plan], chunk_steps=100)
+    chunks = []
+    for (chunk,) in sim:
+        recorder.write(chunk)
+        chunks.append(chunk)
+    recorder.close(sim.final[0])
+    run = concat(chunks)
+    assert run.reset.any() and not run.reset.all()
+    steps, vectors = column(tmp_path / "run.rrd", "/error_vector", "Arrows3D:vectors")
+    vectors = np.array([v[0] for v in vectors])
+    reset = run.reset[np.searchsorted(run.step, steps)]
+    assert np.all(vectors[reset] == 0.0)
+    assert np.all(np.linalg.norm(vectors[~reset], axis=1) > 0)
+
+
+def test_lambda_plot_axis_spans_the_runs_lambda(ur5):
+    """The λ plot's y-axis is fixed from 0 to just above the largest λ (not the viewer's ±1 for a flat line)."""
+    from urvel.recorders.rerun.layout import lambda_range
+
+    low, high = lambda_range(ur5.plan)
+    assert low == 0.0 and ur5.plan.lam < high <= 1.5 * ur5.plan.lam
+    plan = build_plan(validate({**scenario("ur5"), "schedule": [{"at": 0.1, "lambda": 0.3}]}, "test.yaml"))
+    assert lambda_range(plan)[1] > 0.3

@@ -40,6 +40,11 @@ def goal_entity(name: str, singular: bool) -> str:
     return f"{'singular' if singular else 'targets'}/{name}"
 
 
+def goal_label_entity(name: str, singular: bool) -> str:
+    """A goal's name, lifted above its frame on a leader line (scene.label_heights_m)."""
+    return f"{goal_entity(name, singular)}/label"
+
+
 def time_columns(step: np.ndarray, t_ns: np.ndarray) -> list[rr.TimeColumn]:
     """``sim_time`` from integer nanoseconds (float seconds would truncate: 2.05 s → 2.049999999 s), ``step``."""
     return [
@@ -51,12 +56,18 @@ def time_columns(step: np.ndarray, t_ns: np.ndarray) -> list[rr.TimeColumn]:
 _XYZ = ("x", "y", "z")
 
 
+def joint_label(joint: str) -> str:
+    """A joint's line name in the plots: ``elbow`` for ``elbow_joint`` (a short legend covers less)."""
+    return joint.removesuffix("_joint") or joint
+
+
 def series_names(joint_names: list[str]) -> dict[str, list[str]]:
     """The plotted entities and the name of each of their lines, in column order."""
+    joints = [joint_label(j) for j in joint_names]
     return {
-        "q": joint_names,
-        "qd": joint_names,
-        "u": joint_names,
+        "q": joints,
+        "qd": joints,
+        "u": joints,
         "error/position_m": ["‖e_pos‖", *(f"e_pos.{a}" for a in _XYZ)],
         "error/orientation_rad": ["θ = ‖e_ori‖", *(f"e_ori.{a}" for a in _XYZ)],
         "manipulability/position": ["w_position"],
@@ -98,6 +109,22 @@ def series_colors(joint_names: list[str]) -> dict[str, list[tuple[int, int, int]
         "lambda": [grey],
         "flags": [red, blue, orange, brown],
     }
+
+
+def error_vectors(c: Chunk) -> np.ndarray:
+    """The error arrow's vectors (n, 3) [m]: e_pos, and zero while reset is on (the loop then drives the
+    joints to q_reset, not the tool to the goal, so an arrow to the goal would mislead)."""
+    return np.where(c.reset[:, None], 0.0, c.e_pos)
+
+
+def lambda_range(plan: Plan) -> tuple[float, float]:
+    """The λ plot's fixed y-axis: 0 to a little above the largest λ the run can use (constant λ would
+    otherwise autoscale to ±1, where 0.05 looks like 0)."""
+    values = [plan.lam, *(ev.lam for ev in plan.events if ev.lam is not None)]
+    if plan.adaptive is not None:
+        values.append(plan.adaptive[0])
+    top = max(values)
+    return (0.0, 1.2 * top if top > 0 else 0.1)
 
 
 def series_values(c: Chunk) -> dict[str, np.ndarray]:
@@ -160,9 +187,14 @@ def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
     def plot(**kwargs) -> rrb.TimeSeriesView:
         return rrb.TimeSeriesView(axis_x=whole_run, **kwargs)
 
+    # A legend of six joints covers a third of a small plot: q keeps it, in the corner the joints reach
+    # last (they settle toward the end); qd and u share q's colours and show none.
+    no_legend = rrb.PlotLegend(visible=False)
+    joints = rrb.Horizontal(
+        plot(name="q [rad]", origin="/q", plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftBottom)),
+        plot(name="qd [rad/s]", origin="/qd", plot_legend=no_legend),
+    )
     plots = rrb.Grid(
-        plot(name="q [rad]", origin="/q"),
-        plot(name="qd [rad/s]", origin="/qd"),
         plot(name="position error [m]", origin="/error/position_m"),
         plot(name="orientation error [rad]", origin="/error/orientation_rad"),
         plot(
@@ -178,12 +210,13 @@ def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
         ),
         grid_columns=2,
     )
+    plots = rrb.Vertical(joints, plots, row_shares=[1.8, 2])
     details = rrb.Tabs(
         plot(name="saturated, reset, fallback, κ = ∞", origin="/flags"),
-        plot(name="λ", origin="/lambda"),
+        plot(name="λ", origin="/lambda", axis_y=rrb.ScalarAxis(range=lambda_range(plan))),
         plot(name="κ", origin="/kappa"),
         plot(name="σ", origin="/sigma"),
-        plot(name="u (before the limit) [rad/s]", origin="/u"),
+        plot(name="u (before the limit) [rad/s]", origin="/u", plot_legend=no_legend),
         rrb.TextLogView(name="schedule", origin=f"/{EVENTS}"),
     )
     return rrb.Blueprint(

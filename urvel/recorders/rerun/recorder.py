@@ -96,7 +96,7 @@ class RerunRecorder:
                 translation=tool_xyz, quaternion=tool_xyzw, parent_frame=frames(self.base, n)
             ),
         )
-        send(layout.ERROR_VECTOR, idx, rr.Arrows3D.columns(origins=tool_xyz, vectors=c.e_pos))
+        send(layout.ERROR_VECTOR, idx, rr.Arrows3D.columns(origins=tool_xyz, vectors=layout.error_vectors(c)))
         every = np.flatnonzero(c.step % self.ellipsoid_every == 0)
         if every.size:
             axes, sigma = manipulability_ellipsoid(c.J[every])

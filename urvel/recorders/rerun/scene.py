@@ -1,5 +1,5 @@
 """What run.rrd holds once (static): the robot, its fixed joints, the tool frame, every target and
-singular frame (labelled), the styles of the ellipsoid and error arrow, the plotted lines' names and
+singular frame (labelled above it, on a leader line), the styles of the ellipsoid and error arrow, the plotted lines' names and
 colours, and the schedule's switches as a text log.
 
 The robot is drawn from its URDF (meshes embedded for ur3/ur5/ur10; a DH-built model's generated URDF
@@ -29,6 +29,22 @@ _SINGULAR_RGB = (220, 60, 60)
 _TOOL_RGB = (255, 200, 0)
 ELLIPSOID_RGB = (255, 140, 0)
 ERROR_RGB = (255, 90, 200)
+
+
+# Goal labels: each sits LABEL_LIFT·size above its frame; a goal within LABEL_NEAR·size of one already
+# placed goes LABEL_STEP·size higher, so nearby names (singular_2 beside target_3) do not overlap.
+LABEL_LIFT, LABEL_STEP, LABEL_NEAR = 0.05, 0.07, 0.3
+
+
+def label_heights_m(positions_m: np.ndarray, size_m: float) -> np.ndarray:
+    """How far above each goal its label sits [m]: the lowest level that no goal within LABEL_NEAR·size
+    before it uses."""
+    levels: list[int] = []
+    for i, p in enumerate(positions_m):
+        near = np.linalg.norm(positions_m[:i] - p, axis=1) < LABEL_NEAR * size_m
+        used = {levels[j] for j in np.flatnonzero(near)}
+        levels.append(next(k for k in range(len(positions_m) + 1) if k not in used))
+    return size_m * (LABEL_LIFT + LABEL_STEP * np.asarray(levels, dtype=float))
 
 
 def reach_m(chain: Chain) -> float:
@@ -86,15 +102,23 @@ def log_scene(rec: rr.RecordingStream, plan: Plan, chain: Chain) -> None:
         static=True,
     )
     quats = quat_wxyz_from_matrices(plan.base_from_goal[:, :3, :3])
-    for name, singular, T, quat in zip(
-        plan.goal_names, plan.goal_is_singular, plan.base_from_goal, quats, strict=True
+    heights = label_heights_m(plan.base_from_goal[:, :3, 3], size)
+    for name, singular, T, quat, height in zip(
+        plan.goal_names, plan.goal_is_singular, plan.base_from_goal, quats, heights, strict=True
     ):
         rgb = _SINGULAR_RGB if singular else _TARGET_RGB
         rec.log(
             layout.goal_entity(name, singular),
             transform(T[:3, 3], quat, base),
             rr.TransformAxes3D(0.07 * size),
-            rr.Points3D([[0, 0, 0]], radii=0.006 * size, colors=[rgb], labels=[name]),
+            rr.Points3D([[0, 0, 0]], radii=0.006 * size, colors=[rgb]),
+            static=True,
+        )
+        anchor = T[:3, :3].T @ np.array([0.0, 0.0, height])  # straight up in base_link, in the goal's axes
+        rec.log(
+            layout.goal_label_entity(name, singular),
+            rr.Points3D([anchor], radii=0.002 * size, colors=[rgb], labels=[name]),
+            rr.LineStrips3D([[np.zeros(3), anchor]], radii=0.0015 * size, colors=[rgb]),
             static=True,
         )
 

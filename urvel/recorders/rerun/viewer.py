@@ -26,15 +26,18 @@ def _needs_display() -> bool:
     )
 
 
+def viewer_command(path: Path) -> list[str]:
+    """The viewer of this environment (rerun-sdk's own ``rerun``) on ``path``."""
+    return [sys.executable, "-m", "rerun_cli", str(path)]
+
+
 def view(path: Path) -> int:
     """Open ``path`` in the viewer and wait for it to close; RunError (exit 1) if it cannot start."""
     if _needs_display():
         raise RunError(
             f"cannot open the Rerun viewer: no display (DISPLAY is not set); {HINT.format(path=path)}"
         )
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "rerun_cli", str(path)], stderr=subprocess.PIPE, text=True, errors="replace"
-    )
+    proc = subprocess.Popen(viewer_command(path), stderr=subprocess.PIPE, text=True, errors="replace")
     failure = None
     assert proc.stderr is not None
     for line in proc.stderr:
