@@ -124,7 +124,7 @@ def lambda_range(plan: Plan) -> tuple[float, float]:
     if plan.adaptive is not None:
         values.append(plan.adaptive[0])
     top = max(values)
-    return (0.0, 1.2 * top if top > 0 else 0.1)
+    return (0.0, 1.5 * top if top > 0 else 0.1)
 
 
 def series_values(c: Chunk) -> dict[str, np.ndarray]:

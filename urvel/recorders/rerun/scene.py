@@ -33,7 +33,7 @@ ERROR_RGB = (255, 90, 200)
 
 # Goal labels: each sits LABEL_LIFT·size above its frame; a goal within LABEL_NEAR·size of one already
 # placed goes LABEL_STEP·size higher, so nearby names (singular_2 beside target_3) do not overlap.
-LABEL_LIFT, LABEL_STEP, LABEL_NEAR = 0.05, 0.07, 0.3
+LABEL_LIFT, LABEL_STEP, LABEL_NEAR = 0.09, 0.07, 0.3
 
 
 def label_heights_m(positions_m: np.ndarray, size_m: float) -> np.ndarray:
