@@ -194,7 +194,7 @@ def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
         plot(name="q [rad]", origin="/q", plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftBottom)),
         plot(name="qd [rad/s]", origin="/qd", plot_legend=no_legend),
     )
-    plots = rrb.Grid(
+    others = rrb.Grid(
         plot(name="position error [m]", origin="/error/position_m"),
         plot(name="orientation error [rad]", origin="/error/orientation_rad"),
         plot(
@@ -210,7 +210,7 @@ def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
         ),
         grid_columns=2,
     )
-    plots = rrb.Vertical(joints, plots, row_shares=[1.8, 2])
+    plots = rrb.Vertical(joints, others, row_shares=[1.8, 2])
     details = rrb.Tabs(
         plot(name="saturated, reset, fallback, κ = ∞", origin="/flags"),
         plot(name="λ", origin="/lambda", axis_y=rrb.ScalarAxis(range=lambda_range(plan))),
