@@ -24,7 +24,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("runs", ("urvel.runs",)),
     ("sweeps", ("urvel.sweeps",)),
     ("analysis", ("urvel.analysis",)),
-    ("commands", ("urvel.tables", "urvel.cli", "urvel.__main__")),
+    ("commands", ("urvel.check", "urvel.tables", "urvel.cli", "urvel.__main__")),
 ]
 
 
