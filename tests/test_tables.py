@@ -149,3 +149,10 @@ def test_view_without_display_fails_with_a_hint(tmp_path):
     assert proc.returncode == 1
     assert len(err.splitlines()) == 1 and err.startswith("error: ")
     assert "rerun --web-viewer out/run.rrd" in err
+
+
+def test_bad_input_with_a_large_angle_is_still_one_line(tmp_path):
+    """A scenario refused for another reason prints only its error, not the angle warning before it."""
+    (tmp_path / "s.yaml").write_text(POSE.format(rpy="7.0, 0, 0") + "  j: {joints: [0, 0, 0, 0, 0]}\n")
+    code, _, err = run80("check", "s.yaml", cwd=tmp_path)
+    assert code == 2 and len(err.splitlines()) == 1 and err.startswith("error: s.yaml: targets.j")

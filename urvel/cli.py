@@ -123,13 +123,14 @@ def load_plan(scenario: Path | None, overrides: list[str] | None):
 
     path = scenario or default_scenario()
     model, _ = sc.load(path, overrides or [])
-    warning = large_angle_warning(model, str(path))
-    if warning is not None:  # valid, so the run goes on; but 180 is rarely meant as 180 rad
-        typer.echo(warning, err=True)
     try:
-        return build_plan(model, str(path), path.parent)
+        plan = build_plan(model, str(path), path.parent)
     except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
         raise blame_override(exc, sc.override_paths(overrides or [])) from None
+    warning = large_angle_warning(model, str(path))
+    if warning is not None:  # valid, so the run goes on (bad input stays one line: warned only once valid)
+        typer.echo(warning, err=True)
+    return plan
 
 
 @app.command()
