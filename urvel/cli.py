@@ -119,13 +119,18 @@ def load_plan(scenario: Path | None, overrides: list[str] | None):
     from urvel import scenario as sc
     from urvel.plan import build_plan
     from urvel.scenario.badinput import blame_override
+    from urvel.scenario.large_angles import large_angle_warning
 
     path = scenario or default_scenario()
     model, _ = sc.load(path, overrides or [])
     try:
-        return build_plan(model, str(path), path.parent)
+        plan = build_plan(model, str(path), path.parent)
     except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
         raise blame_override(exc, sc.override_paths(overrides or [])) from None
+    warning = large_angle_warning(model, str(path))
+    if warning is not None:  # valid, so the run goes on (bad input stays one line: warned only once valid)
+        typer.echo(warning, err=True)
+    return plan
 
 
 @app.command()
@@ -151,7 +156,7 @@ def run(
     with signals.deferred() as stop:
         (result,) = run_plans([plan], [out_dir], Outputs(mcap=mcap, rrd=rrd))
     if not quiet:
-        run_table(result.summary, out_dir)
+        run_table(result.summary, out_dir, plan)
     if result.interrupted:
         typer.echo(f"interrupted after {result.summary['steps']} of {plan.n_steps} steps", err=True)
         raise typer.Exit(signals.exit_code(stop.signum))
@@ -185,12 +190,17 @@ def schema() -> None:
 
     from urvel.scenario import Scenario
 
-    typer.echo(json.dumps(Scenario.model_json_schema(by_alias=True), indent=2))
+    schema = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        **Scenario.model_json_schema(by_alias=True),
+    }
+    typer.echo(json.dumps(schema, indent=2))
 
 
 @app.command()
+@guarded
 def view(path: Annotated[Path, typer.Argument(metavar="RRD", help="A .rrd recording.")]) -> None:
-    """Open a recording in the Rerun viewer shipped with rerun-sdk."""
+    """Open a recording in the Rerun viewer shipped with rerun-sdk (exit 1, with a hint, if it cannot)."""
     if not path.is_file():
         raise fail(f"{path}: file not found", 2)
     from urvel.recorders.rerun import view as open_viewer
@@ -255,8 +265,11 @@ def sweep(
 
 @app.command()
 @guarded
-def report(folder: Annotated[Path, typer.Argument(metavar="FOLDER", help="A run or sweep folder.")]) -> None:
+def report(
+    folder: Annotated[Path, typer.Argument(metavar="FOLDER", help="A run or sweep folder.")],
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
+) -> None:
     """Rebuild the table, sweep.csv, figures and report.md of a run or sweep folder, without re-running."""
     from urvel.analysis.report import build
 
-    build(folder)
+    build(folder, table=not quiet)

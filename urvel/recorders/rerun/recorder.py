@@ -11,8 +11,6 @@ through a FIFO (``recorders/pipe.py``), so that a full disk is an OSError here, 
 from __future__ import annotations
 
 import hashlib
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -107,7 +105,7 @@ class RerunRecorder:
                 translation=tool_xyz, quaternion=tool_xyzw, parent_frame=frames(self.base, n)
             ),
         )
-        send(layout.ERROR_VECTOR, idx, rr.Arrows3D.columns(origins=tool_xyz, vectors=c.e_pos))
+        send(layout.ERROR_VECTOR, idx, rr.Arrows3D.columns(origins=tool_xyz, vectors=layout.error_vectors(c)))
         every = np.flatnonzero(c.step % self.ellipsoid_every == 0)
         if every.size:
             axes, sigma = manipulability_ellipsoid(c.J[every])
@@ -160,20 +158,3 @@ def manipulability_ellipsoid(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     eigval, U = np.linalg.eigh(Jp @ np.swapaxes(Jp, 1, 2))
     U[np.linalg.det(U) < 0, :, 2] *= -1.0  # a rotation, not a reflection
     return quat_wxyz_from_matrices(U), np.sqrt(np.clip(eigval, 0.0, None))
-
-
-def spawn_viewer(port: int) -> str:
-    """Start the Rerun viewer of this environment, listening on 127.0.0.1:``port``; returns its URL."""
-    exe = Path(sys.executable).with_name("rerun")
-    rr.spawn(
-        port=port,
-        connect=False,
-        hide_welcome_screen=True,
-        executable_path=str(exe) if exe.is_file() else None,
-    )
-    return f"rerun+http://127.0.0.1:{port}/proxy"
-
-
-def view(path: Path) -> int:
-    """Open a .rrd in the Rerun viewer that rerun-sdk ships (the ``rerun`` of this environment)."""
-    return subprocess.call([sys.executable, "-m", "rerun_cli", str(path)])
