@@ -163,7 +163,7 @@ def test_weights_sweep_sets_both_gain_matrices(tiny, tmp_path):
 def test_any_path_sweeps_names_models_and_numbers(tiny):
     """Dotted paths take names (an initial configuration, a robot model) as well as numbers."""
     sw = plan_sweep("simulation.initial", tiny, "s1,s2")
-    assert [v.label for v in sw.variants] == ["simulation.initial=s1", "simulation.initial=s2"]
+    assert [v.label for v in sw.variants] == ["initial=s1", "initial=s2"]
     assert np.allclose(sw.variants[1].plan.q0, [np.pi / 3, 0, 0, -np.pi / 2, 0, 0])
     sw = plan_sweep("robot.model", tiny, "ur3e,ur5")
     assert [v.plan.robot.name for v in sw.variants] == ["ur3e", "ur5"]
@@ -173,13 +173,13 @@ def test_any_path_sweeps_names_models_and_numbers(tiny):
 
 
 def test_grid_is_the_cartesian_product_of_the_sweep_section(tiny):
-    """`grid` runs every combination of the sweep: axes; folders join the axes with commas."""
+    """`grid` runs every combination of the sweep: axes; folders join the axes, each by its short key."""
     labels = [v.label for v in plan_sweep("grid", tiny).variants]
     assert labels == [
-        "lambda=0,controller.velocity_limit=clip",
-        "lambda=0,controller.velocity_limit=scale",
-        "lambda=0.1,controller.velocity_limit=clip",
-        "lambda=0.1,controller.velocity_limit=scale",
+        "lambda=0,velocity_limit=clip",
+        "lambda=0,velocity_limit=scale",
+        "lambda=0.1,velocity_limit=clip",
+        "lambda=0.1,velocity_limit=scale",
     ]
 
 
@@ -205,13 +205,13 @@ def test_variant_scenarios_are_rebuilt_not_copied(tiny):
 BAD = [
     (["lambda", "--values", "0,-0.1"], "controller.lambda: Input should be greater than or equal to 0 (sweep variant lambda=-0.1)"),
     (["lambda", "--values", "0,abc"], "--values: expected numbers for lambda, got 'abc'"),
-    (["controller.lamda", "--values", "0.1"], "controller.lamda: unknown key (sweep variant controller.lamda=0.1)"),
+    (["controller.lamda", "--values", "0.1"], "controller.lamda: unknown key (sweep variant lamda=0.1)"),
     (["weights", "--values", "1:x"], "--values: expected position:orientation weights such as 1:0.5, got '1:x'"),
     (["weights", "--values", "1:-1"], "--values: weights must be finite, ≥ 0 and not both zero, got '1:-1'"),
     (["lambda", "--values", "0.1,0.1"], "--values: value 0.1 is given twice"),
     (["robot.model", "--values", "ur4"], "robot.model: unknown robot 'ur4'"),
     (["simulation.initial", "--values", "nowhere"], "simulation.initial: unknown configuration 'nowhere'"),
-    (["simulation.duration", "--values", "0.5"], "schedule.1.at: 0.6 s is beyond the duration 0.5 s (sweep variant simulation.duration=0.5)"),
+    (["simulation.duration", "--values", "0.5"], "schedule.1.at: 0.6 s is beyond the duration 0.5 s (sweep variant duration=0.5)"),
     (["grid", "--values", "1"], "--values: grid takes its axes from the scenario's sweep: section"),
     (["simulation.dt"], "--values: give values to sweep simulation.dt (or list them under sweep:)"),
 ]  # fmt: skip

@@ -211,7 +211,11 @@ def main() -> None:  # pragma: no cover - the console entry is urvel.__main__.ma
 @guarded
 def sweep(
     axis: Annotated[
-        str, typer.Argument(metavar="AXIS", help="lambda | weights | grid | a dotted path (simulation.dt …).")
+        str,
+        typer.Argument(
+            metavar="AXIS",
+            help="lambda | weights | grid (the sweep: section, random draws too) | a dotted path (simulation.dt …).",
+        ),
     ],
     scenario: ScenarioArg = None,
     values: Annotated[
@@ -242,6 +246,8 @@ def sweep(
     from urvel.sweeps.variants import plan_sweep, run_sweep
 
     plan = plan_sweep(axis, scenario or default_scenario(), values, set_)
+    for line in plan.warnings:  # a swept value that the schedule sets again
+        typer.echo(line, err=True)
     out_dir = out or plan.default_out
     with signals.deferred() as stop:
         interrupted = run_sweep(plan, out_dir, Outputs(mcap=record, rrd=record), jobs, progress=not quiet)

@@ -42,3 +42,10 @@ def cell(metric: Metric, run: RunData, markup: bool = False) -> str:
     n = len(run.segments)
     missed = run.summary.get(metric.key, 0) < n
     return f"[yellow]{text}/{n}[/]" if markup and missed else f"{text}/{n}"
+
+
+def md_table(header: list[str], body: list[list[str]]) -> str:
+    """A Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in body]
+    return "\n".join(lines)

@@ -1,18 +1,15 @@
-"""report.md: what was run, the metrics table and its note, the times to reach each target, the figures."""
+"""report.md: what was run, the metrics table and its note, the times to reach each target, the figures.
+
+A Monte-Carlo sweep's report (urvel.analysis.stats_markdown) gives statistics per group instead."""
 
 from __future__ import annotations
 
 import math
 
 from urvel.analysis import metrics
-from urvel.analysis.labels import AXIS_TITLES, cell, fmt, variant
+from urvel.analysis.labels import AXIS_TITLES, cell, fmt, md_table, variant
+from urvel.analysis.stats_markdown import sections
 from urvel.analysis.study import RunData, Study, reach_times, segment_columns
-
-
-def _md_table(header: list[str], body: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in body]
-    return "\n".join(lines)
 
 
 def _intro(study: Study) -> list[str]:
@@ -45,7 +42,7 @@ def _results(study: Study) -> list[str]:
         assert m.header is not None  # table() keeps only the metrics with a header
         header.append(m.header)
     body = [[variant(study, run), *(cell(m, run) for m in shown)] for run in study.runs]
-    return ["## Results", "", _md_table(header, body), "", metrics.notes(), ""]
+    return ["## Results", "", md_table(header, body), "", metrics.notes(), ""]
 
 
 def _reach_section(study: Study, segs: list[tuple[int, str]]) -> list[str]:
@@ -63,7 +60,7 @@ def _reach_section(study: Study, segs: list[tuple[int, str]]) -> list[str]:
     return [
         "## Time to reach each target [s]",
         "",
-        _md_table(header, body),
+        md_table(header, body),
         "",
         f"A target counts as reached at the first sample with ‖e_pos‖ < {tol.get('position')} m and "
         f"θ < {tol.get('orientation')} rad (outside reset).",
@@ -120,7 +117,7 @@ def _tolerance_section(study: Study, segs: list[tuple[int, str]]) -> list[str]:
         "Position and orientation separately, from the decimated series (late by less than "
         f"{bucket:.3g} s); *never*: not within that target's time.",
         "",
-        _md_table(header, body),
+        md_table(header, body),
         "",
     ]
 
@@ -128,7 +125,15 @@ def _tolerance_section(study: Study, segs: list[tuple[int, str]]) -> list[str]:
 def markdown(study: Study, figures: list[tuple[str, str, str]]) -> str:
     """report.md; ``figures`` are (file, caption, one-line description) of the figures drawn."""
     segs = segment_columns(study)
-    parts = [*_intro(study), *_results(study), *_reach_section(study, segs), *_tolerance_section(study, segs)]
+    if study.is_random:  # a Monte-Carlo sweep: statistics per group, not a row per variant
+        parts = sections(study)
+    else:
+        parts = [
+            *_intro(study),
+            *_results(study),
+            *_reach_section(study, segs),
+            *_tolerance_section(study, segs),
+        ]
     parts += ["## Figures", ""]
     for file, caption, text in figures:
         parts += [f"### {caption}", "", text, "", f"![{caption}](figures/{file})", ""]

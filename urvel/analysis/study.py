@@ -1,12 +1,13 @@
 """A run or sweep folder, read back: each run's summary.json, scenario.yaml and series.npz.
 
 The folder names hold the swept values (``lambda=0.05``, ``lambda=0.05,weights=1:0.5``); runs are
-ordered by them. Nothing here reads the clock, so whatever is built from a Study is the same every time.
+ordered by them: numbers by value, names in the order the sweep gave them. Nothing here reads the clock, so whatever is built from a Study is the same every time.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +15,8 @@ import yaml
 
 from urvel.recorders.series import load_series
 from urvel.scenario import ScenarioError
+from urvel.sweeps.axes import SAMPLE
+from urvel.sweeps.run import MANIFEST
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,11 @@ class Study:
     def is_sweep(self) -> bool:
         return bool(self.axes)
 
+    @property
+    def is_random(self) -> bool:
+        """A Monte-Carlo sweep: its variants are samples (``sample=0017,…``), summarised statistically."""
+        return SAMPLE in self.axes
+
 
 def parse_label(label: str) -> dict[str, str]:
     """``lambda=0.05,weights=1:0.5`` → {"lambda": "0.05", "weights": "1:0.5"}."""
@@ -71,12 +79,44 @@ def _read_run(folder: Path, axes: dict[str, str]) -> RunData:
     return RunData(folder, folder.name, axes, summary, scenario or {}, series)
 
 
-def _sort_key(value: str) -> tuple:
-    """Numbers by value, ``a:b`` pairs by (a, b), anything else by its text, numbers first."""
+def _number(value: str) -> tuple[float, ...] | None:
+    """A numeric label (``0.05``, ``1:0.5``) as numbers; None for a name."""
     try:
-        return (0, tuple(float(v) for v in value.split(":")), value)
+        return tuple(float(v) for v in value.split(":"))
     except ValueError:
-        return (1, (), value)
+        return None
+
+
+def _given_order(folder: Path) -> list[str]:
+    """The variant folders in the order the sweep listed them (its manifest), or [] without one."""
+    try:
+        names = json.loads((folder / MANIFEST).read_text())["variants"]
+        return [str(n) for n in names]
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+
+
+def _order(folder: Path, axes: tuple[str, ...], runs: list[RunData]) -> Callable[[RunData], tuple]:
+    """The sort key of a run: per axis, numbers by value; names (``ur5``, ``clip``) in the order the
+    sweep gave them, which its manifest keeps; without a manifest, by their text."""
+    listed = [parse_label(n) for n in _given_order(folder) if "=" in n]
+    rank: dict[str, dict[str, int]] = {}
+    for a in axes:
+        if any(_number(r.axes[a]) is None for r in runs):
+            seen = dict.fromkeys(x[a] for x in listed if a in x)
+            rank[a] = {v: i for i, v in enumerate(seen)}
+
+    def key(run: RunData) -> tuple:
+        out: list[tuple] = []
+        for a in axes:
+            v = run.axes[a]
+            if a in rank:
+                out.append((rank[a].get(v, len(rank[a])), v))
+            else:
+                out.append((_number(v), v))
+        return tuple(out)
+
+    return key
 
 
 def load_study(folder: Path) -> Study:
@@ -102,7 +142,7 @@ def load_study(folder: Path) -> Study:
         raise ScenarioError(
             str(folder), "", f"variant folders of different sweeps: {runs[0].label} and {odd[0]}"
         )
-    runs.sort(key=lambda r: tuple(_sort_key(r.axes[a]) for a in axes))
+    runs.sort(key=_order(folder, axes, runs))
     return Study(folder, axes, tuple(runs))
 
 

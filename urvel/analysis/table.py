@@ -76,6 +76,9 @@ def print_table(study: Study) -> None:
     console = Console()
     if not console.is_terminal:  # piped or captured: no terminal width to respect
         console = Console(width=200)
+    if study.is_random:
+        console.print(_random_table(study))
+        return
     shown = metrics.table(wide=console.width >= WIDE_TERMINAL)
     t = Table(title=f"{study.folder}: {len(study.runs)} run(s)", title_justify="left")
     t.add_column("variant", justify="left")
@@ -86,3 +89,28 @@ def print_table(study: Study) -> None:
     for run in study.runs:
         t.add_row(variant(study, run), *(cell(m, run, markup=True) for m in shown))
     console.print(t)
+
+
+def _random_table(study: Study):
+    """A Monte-Carlo sweep's terminal table: per group, the share that reached each target and the
+    median time to reach it (report.md has the rest)."""
+    from rich.table import Table
+
+    from urvel.analysis.stats import groups, quantiles
+
+    segs = segment_columns(study)
+    gs = groups(study)
+    t = Table(title=f"{study.folder}: {len(study.runs)} run(s), {len(gs)} group(s)", title_justify="left")
+    t.add_column("group", justify="left")
+    t.add_column("samples", justify="right")
+    for k, target in segs:
+        t.add_column(f"{k}. {target}: reached, median t", justify="right")
+    for g in gs:
+        cells = []
+        for c in segs:
+            q = quantiles(g.times(c))
+            cells.append(
+                f"{100 * g.reached(c) / len(g.runs):.1f} %, " + ("–" if q is None else f"{q[1]:.2f} s")
+            )
+        t.add_row(g.title(), str(len(g.runs)), *cells)
+    return t

@@ -207,7 +207,9 @@ class Scenario(Strict):
     singular: dict[str, Joints] = Field(default_factory=dict, description="[rad], each within ±100 rad")
     schedule: list[Event] = Field(default_factory=list)
     tolerance: Tolerance = Field(default_factory=Tolerance)
-    sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(default_factory=dict)
+    sweep: dict[str, Any] = Field(  # checked by `urvel sweep` (urvel.sweeps): lists, uniform, samples, seed
+        default_factory=dict, description="axes for `urvel sweep`: path: [values] or uniform; samples, seed"
+    )
     urvel_version: str | None = None  # written into resolved scenarios; ignored on load
 
     @field_validator("name")

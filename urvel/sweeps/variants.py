@@ -1,9 +1,9 @@
 """Sweeps: expand axes into fully validated variant scenarios, then run them batched.
 
-An axis is a named list of values applied to the raw scenario mapping: ``lambda`` (controller.lambda),
-``weights`` (``a:b`` sets K_position = a·I and K_orientation = b·I), or any dotted path. Every variant is
-rebuilt from a deep copy of that mapping and validated like a scenario file, so a bad value is reported
-as ``error: <file>: <key>: <what>`` before anything runs.
+The axes (urvel.sweeps.axes) are applied to the raw scenario mapping; a ``sweep:`` section may also draw
+configurations at random (urvel.sweeps.draws). Every variant is rebuilt from a deep copy of that mapping
+and validated like a scenario file, so a bad value is reported as ``error: <file>: <key>: <what>``
+before anything runs.
 
 Variants that share a robot and a step count step together as one batch (urvel.simulate); with
 ``jobs > 1`` the batches are split across processes (urvel.sweeps.pool). Either way a variant gives the same
@@ -16,51 +16,36 @@ import copy
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import yaml
 
 from urvel.plan import Plan, build_plan
-from urvel.scenario import ScenarioError, apply_overrides, parse_value, read_yaml, set_path, validate
-from urvel.scenario.badinput import nonfinite
+from urvel.scenario import Scenario, ScenarioError, apply_overrides, read_yaml, validate
+from urvel.sweeps.axes import ALIASES, Axis, make_axis, split_values, value_label, with_keys
+from urvel.sweeps.draws import Draws, is_random, split_section
 from urvel.sweeps.pool import shares
 from urvel.sweeps.run import run_sweep
 
-__all__ = ["Axis", "Sweep", "Variant", "expand", "make_axis", "plan_sweep", "run_sweep", "shares"]
+__all__ = [
+    "Axis",
+    "Sweep",
+    "Variant",
+    "expand",
+    "make_axis",
+    "plan_sweep",
+    "run_sweep",
+    "shares",
+    "value_label",
+]
 
 DEFAULT_LAMBDAS = (0.0, 0.01, 0.05, 0.1, 0.2)
 DEFAULT_WEIGHTS = ("1:0.1", "1:0.5", "1:1", "1:2")
-ALIASES = {"controller.lambda": "lambda", "lambda": "lambda", "weights": "weights"}
-_BAD_LABEL_CHARS = set("/\\,=\n\t ")
-
-
-@dataclass(frozen=True)
-class Axis:
-    """One swept setting: ``name`` labels folders and CSV columns; ``labels[i]`` names ``values[i]``."""
-
-    name: str  # "lambda", "weights" or a dotted path
-    values: tuple[Any, ...]
-    labels: tuple[str, ...]
-
-    def apply(self, data: dict, value: Any) -> None:
-        """Set this axis to ``value`` inside a raw scenario mapping."""
-        if self.name == "weights":
-            a, b = value
-            set_path(data, "controller.weights.position", [a, a, a])
-            set_path(data, "controller.weights.orientation", [b, b, b])
-        elif self.name == "lambda":
-            set_path(data, "controller.lambda", value)
-        else:
-            set_path(data, self.name, value)
 
 
 @dataclass(frozen=True)
 class Variant:
     """One point of the sweep: its folder name, its axis labels, its raw mapping and its plan."""
 
-    label: str  # e.g. "lambda=0.05" or "lambda=0.05,weights=1:0.5"
-    values: dict[str, str]  # axis name -> value label
+    label: str  # e.g. "lambda=0.05", "lambda=0.05,weights=1:0.5" or "sample=0017,lambda=0.01"
+    values: dict[str, str]  # axis key -> value label
     data: dict  # the raw scenario mapping, validated
     plan: Plan
 
@@ -70,8 +55,10 @@ class Sweep:
     file: str
     base_dir: Path
     kind: str  # "lambda", "weights", "grid" or the swept path: names the default output folder
-    axes: tuple[Axis, ...]
+    axes: tuple[Axis, ...]  # the sample axis first, for a Monte-Carlo sweep
     variants: tuple[Variant, ...]
+    warnings: tuple[str, ...] = ()  # one line each, for stderr
+    draws: Draws | None = None
 
     @property
     def name(self) -> str:
@@ -86,108 +73,35 @@ class Sweep:
         return sum(v.plan.n_steps for v in self.variants)
 
 
-# --- values and labels --------------------------------------------------------------------------------
-
-
-def value_label(value: Any) -> str:
-    """The shortest text that names a value in a folder name: 0.05, 0, 1e-05, ur5, adaptive-0.1-0.05."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return str(int(value)) if value.is_integer() and abs(value) < 1e15 else repr(value)
-    if isinstance(value, dict):
-        return "-".join(_flatten_label(value))
-    return str(value)
-
-
-def _flatten_label(value: Any) -> list[str]:
-    """{adaptive: {lambda_max: 0.1, sigma_threshold: 0.05}} → adaptive, 0.1, 0.05: the form, then its numbers."""
-    if isinstance(value, dict):
-        return [part for k, v in value.items() for part in (str(k), *_leaves(v))]
-    return [value_label(value)]
-
-
-def _leaves(value: Any) -> list[str]:
-    if isinstance(value, dict):
-        return [part for v in value.values() for part in _leaves(v)]
-    return [value_label(value)]
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def split_values(text: str) -> list[str]:
-    """``--values`` items: comma-separated, blanks ignored."""
-    return [item.strip() for item in text.split(",") if item.strip()]
-
-
-def parse_weights(item: Any, file: str, key: str) -> tuple[float, float]:
-    """``a:b`` (or ``[a, b]`` in a sweep: section) → (a, b), both finite and ≥ 0, not both zero."""
-    form = "position:orientation weights such as 1:0.5"
-    if isinstance(item, str):
-        parts = item.split(":")
-        try:
-            if len(parts) != 2:
-                raise ValueError
-            a, b = float(parts[0]), float(parts[1])
-        except ValueError:
-            raise ScenarioError(file, key, f"expected {form}, got {item!r}") from None
-    elif isinstance(item, list | tuple) and len(item) == 2 and all(_is_number(v) for v in item):
-        a, b = float(item[0]), float(item[1])
-    else:
-        hint = " (quote it: YAML reads an unquoted 1:30 as a base-60 number)" if _is_number(item) else ""
-        raise ScenarioError(file, key, f"expected {form}, got {item!r}{hint}")
-    if not (np.isfinite(a) and np.isfinite(b)) or a < 0 or b < 0 or a == b == 0:
-        raise ScenarioError(file, key, f"weights must be finite, ≥ 0 and not both zero, got {item!r}")
-    return a, b
-
-
-def make_axis(name: str, raw_values: list[Any], file: str, key: str, from_text: bool) -> Axis:
-    """Check and label an axis's values. ``from_text``: the values are ``--values`` strings."""
-    name = ALIASES.get(name, name)
-    if not raw_values:
-        raise ScenarioError(file, key, "no values to sweep")
-    if name == "weights":
-        values: list[Any] = [parse_weights(v, file, key) for v in raw_values]
-        labels = [f"{value_label(a)}:{value_label(b)}" for a, b in values]
-    else:
-        if name.split(".")[0] == "sweep":
-            raise ScenarioError(file, key, "the sweep: section itself cannot be swept")
-        values = []
-        for item in raw_values:
-            if from_text:
-                try:
-                    item = parse_value(item)
-                except yaml.YAMLError:
-                    raise ScenarioError(file, key, f"cannot read value {item!r}") from None
-            if nonfinite(item) is not None:
-                raise ScenarioError(file, key, f"sweep values must be finite, got {item!r}")
-            if name == "lambda" and not _is_number(item):
-                raise ScenarioError(file, key, f"expected numbers for lambda, got {item!r}")
-            if isinstance(item, list) or item is None:
-                raise ScenarioError(file, key, f"sweep values must be scalars or names, got {item!r}")
-            values.append(item)
-        labels = [value_label(v) for v in values]
-    for label in labels:
-        if _BAD_LABEL_CHARS & set(label) or label.startswith("."):
-            raise ScenarioError(file, key, f"value {label!r} cannot name a folder (no / , = or spaces)")
-    seen = [x for i, x in enumerate(labels) if x in labels[:i]]
-    if seen:
-        raise ScenarioError(file, key, f"value {seen[0]} is given twice")
-    return Axis(name, tuple(values), tuple(labels))
-
-
-def _section_values(section: dict, name: str) -> tuple[str, list[Any]] | None:
+def _section_values(section: dict, name: str, file: str) -> tuple[str, list] | None:
     for key, values in section.items():
         if ALIASES.get(key, key) == ALIASES.get(name, name):
-            return key, values
+            if is_random(values):
+                raise ScenarioError(file, f"sweep.{key}", "a random axis: run it with `urvel sweep grid`")
+            return key, _listed(values, file, f"sweep.{key}")
     return None
 
 
-# --- expanding -----------------------------------------------------------------------------------------
+def _listed(values: object, file: str, key: str) -> list:
+    if not isinstance(values, list):
+        raise ScenarioError(file, key, f"expected a list of values (or uniform), got {values!r}")
+    return values
+
+
+def _grid_axes(section: dict, base: Scenario, nv: int, file: str) -> tuple[list[Axis], Draws | None]:
+    if not section:
+        raise ScenarioError(file, "sweep", "no axes to sweep: add a sweep: section (path: [values])")
+    grid, draws = split_section(section, base.targets, nv, file)
+    axes = [
+        make_axis(k, _listed(v, file, f"sweep.{k}"), file, f"sweep.{k}", from_text=False)
+        for k, v in grid.items()
+    ]
+    if draws is not None:
+        axes = [*draws.centre_axes(file), *axes]
+    paths = [a.path for a in axes]
+    if len(set(paths)) != len(paths):
+        raise ScenarioError(file, "sweep", f"an axis is given twice: {paths}")
+    return axes, draws
 
 
 def plan_sweep(
@@ -200,6 +114,7 @@ def plan_sweep(
 
     kind: ``lambda``, ``weights``, ``grid`` or a dotted path. Values come from ``values`` (the
     ``--values`` text), else from the scenario's ``sweep:`` section, else (λ and weights) a built-in list.
+    Only ``grid`` draws the section's random axes.
     """
     file = str(scenario)
     data = read_yaml(scenario)
@@ -209,18 +124,15 @@ def plan_sweep(
     base = validate(data, file)  # the scenario itself must be valid before its variants are
     section = base.sweep
     axes: list[Axis]
+    draws = None
     if kind == "grid":
         if values is not None:
             raise ScenarioError(file, "--values", "grid takes its axes from the scenario's sweep: section")
-        if not section:
-            raise ScenarioError(file, "sweep", "no axes to sweep: add a sweep: section (path: [values])")
-        axes = [make_axis(k, list(v), file, f"sweep.{k}", from_text=False) for k, v in section.items()]
-        names = [a.name for a in axes]
-        if len(set(names)) != len(names):
-            raise ScenarioError(file, "sweep", f"an axis is given twice: {names}")
+        nv = build_plan(base, file, scenario.parent).nv if section else 0
+        axes, draws = _grid_axes(section, base, nv, file)
     elif values is not None:
         axes = [make_axis(kind, split_values(values), file, "--values", from_text=True)]
-    elif (found := _section_values(section, kind)) is not None:
+    elif (found := _section_values(section, kind, file)) is not None:
         axes = [make_axis(kind, list(found[1]), file, f"sweep.{found[0]}", from_text=False)]
     elif ALIASES.get(kind) == "lambda":
         axes = [make_axis(kind, list(DEFAULT_LAMBDAS), file, "--values", from_text=False)]
@@ -228,29 +140,72 @@ def plan_sweep(
         axes = [make_axis(kind, list(DEFAULT_WEIGHTS), file, "--values", from_text=False)]
     else:
         raise ScenarioError(file, "--values", f"give values to sweep {kind} (or list them under sweep:)")
-    kind_name = "grid" if kind == "grid" else axes[0].name
-    variants = expand(data, axes, file, scenario.parent)
-    return Sweep(file, scenario.parent, kind_name, tuple(axes), tuple(variants))
+    axes = with_keys(axes)
+    kind_name = "grid" if kind == "grid" else ALIASES.get(kind, kind)
+    variants = expand(data, axes, file, scenario.parent, draws)
+    all_axes = (draws.axis(), *axes) if draws is not None else tuple(axes)
+    warnings = tuple(overridden(base, axes, file))
+    return Sweep(file, scenario.parent, kind_name, all_axes, tuple(variants), warnings, draws)
 
 
-def expand(data: dict, axes: list[Axis], file: str, base_dir: Path) -> list[Variant]:
-    """The Cartesian product of the axes, each point rebuilt from ``data`` and validated."""
+def overridden(base: Scenario, axes: list[Axis], file: str) -> list[str]:
+    """A warning for each swept setting that a schedule event sets again (λ, the weights)."""
+    out = []
+    for axis in axes:
+        field = {"lambda": "lambda", "weights": "weights"}.get(axis.path)
+        if axis.path.startswith("controller.weights."):
+            field = "weights"
+        if field is None:
+            continue
+        for i, ev in enumerate(base.schedule):
+            if (ev.lambda_ if field == "lambda" else ev.weights) is not None:
+                when = (
+                    "so the swept value is never used"
+                    if ev.at == 0
+                    else "the swept value holds only until then"
+                )
+                out.append(
+                    f"warning: {file}: schedule.{i}.{field}: sets {field} at {ev.at:g} s over the swept {axis.name}: {when}"
+                )
+                break
+    return out
+
+
+def _validated(variant: dict, label: str, file: str, base_dir: Path) -> Plan:
+    try:
+        return build_plan(validate(variant, file), file, base_dir)
+    except ScenarioError as exc:
+        raise ScenarioError(exc.file, exc.key, f"{exc.what} (sweep variant {label})") from None
+
+
+def expand(
+    data: dict, axes: list[Axis], file: str, base_dir: Path, draws: Draws | None = None
+) -> list[Variant]:
+    """The Cartesian product of the axes, each point rebuilt from ``data`` and validated; with ``draws``,
+    every sample at every point (labels: the sample first)."""
     out = []
     for combo in itertools.product(*(range(len(a.values)) for a in axes)):
-        variant = copy.deepcopy(data)
-        variant.pop("sweep", None)  # a variant is a single run
-        labels = {}
+        point = copy.deepcopy(data)
+        point.pop("sweep", None)  # a variant is a single run
+        labels, centres = {}, {}
         for axis, i in zip(axes, combo, strict=True):
+            if axis.centre_of is not None:
+                centres[axis.centre_of] = axis.values[i]
             try:
-                axis.apply(variant, copy.deepcopy(axis.values[i]))
+                axis.apply(point, copy.deepcopy(axis.values[i]))
             except KeyError as exc:
                 raise ScenarioError(file, str(exc.args[0]), "no such key to sweep") from None
             labels[axis.name] = axis.labels[i]
         label = ",".join(f"{k}={v}" for k, v in labels.items())
-        try:
-            scenario = validate(variant, file)
-            plan = build_plan(scenario, file, base_dir)
-        except ScenarioError as exc:
-            raise ScenarioError(exc.file, exc.key, f"{exc.what} (sweep variant {label})") from None
-        out.append(Variant(label, labels, variant, plan))
+        plan = _validated(point, label or "without draws", file, base_dir)
+        if draws is None:
+            out.append(Variant(label, labels, point, plan))
+            continue
+        sample = draws.axis()
+        for k in range(draws.samples):
+            variant = copy.deepcopy(point)
+            draws.apply(variant, k, plan, file, centres)
+            values = {sample.name: sample.labels[k], **labels}
+            name = ",".join(f"{a}={v}" for a, v in values.items())
+            out.append(Variant(name, values, variant, _validated(variant, name, file, base_dir)))
     return out

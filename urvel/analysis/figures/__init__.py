@@ -1,7 +1,8 @@
 """The report's figures (PNG), drawn with matplotlib from each run's series.npz and summary.json.
 
 ``base``: what every figure shares (sizes, colours, legend, saving); ``time_series``: curves against
-time; ``metric_panels``: metrics.png, the summary metrics against the swept value.
+time; ``metric_panels``: metrics.png, the summary metrics against the swept value; ``statistics``: a
+Monte-Carlo sweep's shares and distributions, in place of the others.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 
 from urvel.analysis.figures.base import SIZES, series_runs
 from urvel.analysis.figures.metric_panels import metric_figure
+from urvel.analysis.figures.statistics import statistics_figures
 from urvel.analysis.figures.time_series import limit_line, time_figure, tolerance_lines
 
 if TYPE_CHECKING:
@@ -27,6 +29,8 @@ def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
     for old in out.glob("*.png"):  # the figures folder is the report's own: drop figures of an earlier build
         old.unlink()
     made: list[tuple[str, str, str]] = []
+    if study.is_random:  # hundreds of samples: their statistics, not a line each
+        return statistics_figures(study, out)
     if not series_runs(study):
         return made
     time_figure(

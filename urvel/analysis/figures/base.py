@@ -24,6 +24,9 @@ SIZES = {  # file -> (width, height) [px]
     "sigma_min.png": (1100, 450),
     "damping.png": (1100, 450),
     "metrics.png": (1400, 700),
+    "success.png": (1100, 450),
+    "reach_times.png": (1100, 450),
+    "distributions.png": (1400, 700),
 }
 MAX_LEGEND = 12  # more variants than this on one numeric axis get a colour bar instead of a legend
 
