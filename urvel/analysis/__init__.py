@@ -7,7 +7,8 @@
 | ``labels`` | how axes, variants and values read in tables and figures |
 | ``table`` | sweep.csv and the terminal table of a study |
 | ``markdown`` | report.md |
-| ``figures`` | the PNG figures: curves against time, and the metrics against the swept value |
+| ``stats``, ``stats_markdown`` | a Monte-Carlo sweep: its samples grouped by the other axes; their report.md |
+| ``figures`` | the PNG figures: curves against time, the metrics against the swept value, a Monte-Carlo sweep's statistics |
 | ``report`` | ``build``: all of the above for one folder (``urvel report``, and the end of a sweep) |
 
 ``metrics`` is a leaf (numpy only) that the summary recorder imports; nothing here imports a recorder

@@ -105,7 +105,7 @@ def success_figure(study: Study, out: Path) -> Path:
             x = np.array([p[0] for p in pts])
             share = np.array([k / n for _, k, n in pts])
             lo, hi = np.array([wilson(k, n) for _, k, n in pts]).T
-            ax.errorbar(x, 100 * share, yerr=100 * np.array([share - lo, hi - share]), fmt="o-", ms=4,
+            ax.errorbar(x, 100 * share, yerr=100 * np.maximum(0, [share - lo, hi - share]), fmt="o-", ms=4,
                         color=layout.colors[s], capsize=3, label=name)  # fmt: skip
         ax.set_ylim(-3, 103)
         ax.set_ylabel("reached [% of samples]")
