@@ -191,13 +191,15 @@ class Scenario(Strict):
         description=f"[rad] singular configurations by name, usable as goals; {ANGLE_HELP}",
     )
     schedule: list[Event] = Field(
-        default_factory=list, description="[s] the dashboard's switches: {at, target, lambda, weights, reset}"
+        default_factory=list,
+        description="[s] the dashboard's switches: {at, target, lambda, weights, reset, velocity_limit}",
     )
     tolerance: Tolerance = Field(
         default_factory=Tolerance, description="[m], [rad] the thresholds for reached"
     )
-    sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(
-        default_factory=dict, description="axes for urvel sweep: a dotted path to its list of values"
+    sweep: dict[str, Any] = Field(  # checked by `urvel sweep` (urvel.sweeps): lists, uniform, samples, seed
+        default_factory=dict,
+        description="axes for `urvel sweep`: a dotted path to [values] or uniform; samples, seed (docs/sweeps.md)",
     )
     urvel_version: str | None = Field(
         default=None, description="written into resolved scenarios; ignored on load"
