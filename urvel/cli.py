@@ -198,6 +198,36 @@ def view(path: Annotated[Path, typer.Argument(metavar="RRD", help="A .rrd record
     raise typer.Exit(open_viewer(path))
 
 
+@app.command()
+@guarded
+def live(
+    scenario: ScenarioArg = None,
+    host: Annotated[str, typer.Option(help="Address to serve the page on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=0, max=65535, help="Port; 0: a free one.")] = 8080,
+    speed: Annotated[str, typer.Option(metavar="X", help="Sim time per wall time, 0.1 to 100, or max.")] = "1.0",
+    out: Annotated[
+        Path | None, typer.Option(parser=_folder, metavar="DIR", help="Run folder; default recordings/<name>-live/.")
+    ] = None,
+    set_: SetOpt = None,
+    duration: Annotated[float | None, typer.Option(metavar="S", help="End at this sim time [s].")] = None,
+    open_: Annotated[bool, typer.Option("--open/--no-open", help="Open the page in the browser.")] = False,
+    mcap: Annotated[bool, typer.Option("--mcap/--no-mcap", help="Write run.mcap (ROS 2).")] = True,
+    rrd: Annotated[bool, typer.Option("--rrd/--no-rrd", help="Write run.rrd (Rerun).")] = True,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
+) -> None:
+    """Run a scenario live, changed from a dashboard in the browser; write its run folder at the end."""
+    from urvel.live.command import serve
+    from urvel.runs.sinks import Outputs
+
+    path = scenario or default_scenario()
+    outputs = Outputs(mcap=mcap, rrd=rrd)
+    summary, out_dir = serve(path, set_ or [], host, port, speed, out, duration, outputs, open_)
+    if summary is not None and not quiet:
+        from urvel.tables import run_table
+
+        run_table(summary, out_dir)
+
+
 def main() -> None:  # pragma: no cover - the console entry is urvel.__main__.main
     from urvel.__main__ import main as entry
 

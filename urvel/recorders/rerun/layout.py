@@ -128,13 +128,26 @@ def series_values(c: Chunk) -> dict[str, np.ndarray]:
 _INFINITE = rr.encodings.TimeRangeBoundary.infinite()
 
 
+def w_orientation_bound(nv: int) -> float:
+    """An upper bound of w_orientation: J_o's columns are unit axes (or zero), so tr(J_o J_oᵀ) ≤ nv and,
+    by the AM–GM inequality on its three eigenvalues, √det(J_o J_oᵀ) ≤ (nv/3)^(3/2)."""
+    return (nv / 3.0) ** 1.5
+
+
+def camera(plan: Plan, size_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The 3D view's eye and the point it looks at, in the base frame [m]: between the base and the goals,
+    from the front right and above."""
+    goals = plan.base_from_goal[:, :3, 3]
+    look = 0.5 * np.array([0.0, 0.0, 0.4 * size_m]) + 0.5 * np.clip(goals.mean(axis=0), -size_m, size_m)
+    return look + size_m * np.array([0.6, -0.75, 0.45]), look
+
+
 def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
     """The 3D view beside q, qd, the errors and manipulability; σ, κ, λ, the flags and u in tabs below it.
 
     size_m: the scene's length scale (``scene.reach_m``), for the camera.
     """
-    goals = plan.base_from_goal[:, :3, 3]
-    look = 0.5 * np.array([0.0, 0.0, 0.4 * size_m]) + 0.5 * np.clip(goals.mean(axis=0), -size_m, size_m)
+    eye, look = camera(plan, size_m)
     solid = rr.components.FillMode.Solid
     scene = rrb.Spatial3DView(
         name="robot",
@@ -149,7 +162,7 @@ def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
         ],
         spatial_information=rrb.SpatialInformation(target_frame=plan.robot.base_frame, show_axes=False),
         eye_controls=rrb.EyeControls3D(
-            position=look + size_m * np.array([0.6, -0.75, 0.45]), look_target=look, eye_up=(0.0, 0.0, 1.0)
+            position=eye, look_target=look, eye_up=(0.0, 0.0, 1.0)
         ),
         line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),
         # URDF primitives (a DH model's cylinders) are drawn as wireframes unless told otherwise.
@@ -169,12 +182,12 @@ def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
             name="w_position, w, σ_min",
             contents=["/manipulability/position", "/manipulability/full", "/sigma_min"],
         ),
-        # J_o's columns are unit axes (or zero), so tr(J_o J_oᵀ) ≤ nv and √det ≤ (nv/3)^(3/2): a fixed
-        # axis from 0 to that bound, so that a nearly constant w_orientation does not autoscale into dips.
+        # a fixed axis from 0 to its bound, so that a nearly constant w_orientation does not autoscale
+        # into dips
         plot(
             name="w_orientation",
             origin="/manipulability/orientation",
-            axis_y=rrb.ScalarAxis(range=(0.0, 1.05 * (plan.nv / 3.0) ** 1.5)),
+            axis_y=rrb.ScalarAxis(range=(0.0, 1.05 * w_orientation_bound(plan.nv))),
         ),
         grid_columns=2,
     )

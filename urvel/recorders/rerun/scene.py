@@ -24,9 +24,9 @@ from urvel.robots.chain import Chain
 from urvel.robots.urdf_xml import Visual, parse_urdf
 from urvel.rotations import quat_wxyz_from_matrices, xyzw_from_wxyz
 
-_TARGET_RGB = (0, 170, 90)
-_SINGULAR_RGB = (220, 60, 60)
-_TOOL_RGB = (255, 200, 0)
+TARGET_RGB = (0, 170, 90)
+SINGULAR_RGB = (220, 60, 60)
+TOOL_RGB = (255, 200, 0)
 ELLIPSOID_RGB = (255, 140, 0)
 ERROR_RGB = (255, 90, 200)
 
@@ -69,7 +69,7 @@ def log_scene(rec: rr.RecordingStream, plan: Plan, chain: Chain) -> None:
     rec.log(
         layout.TOOL,
         rr.TransformAxes3D(0.1 * size),
-        rr.Points3D([[0, 0, 0]], radii=0.004 * size, colors=[_TOOL_RGB], labels=[robot.tool_frame]),
+        rr.Points3D([[0, 0, 0]], radii=0.004 * size, colors=[TOOL_RGB], labels=[robot.tool_frame]),
         static=True,
     )
     wireframe = rr.components.FillMode.MajorWireframe
@@ -89,7 +89,7 @@ def log_scene(rec: rr.RecordingStream, plan: Plan, chain: Chain) -> None:
     for name, singular, T, quat in zip(
         plan.goal_names, plan.goal_is_singular, plan.base_from_goal, quats, strict=True
     ):
-        rgb = _SINGULAR_RGB if singular else _TARGET_RGB
+        rgb = SINGULAR_RGB if singular else TARGET_RGB
         rec.log(
             layout.goal_entity(name, singular),
             transform(T[:3, 3], quat, base),

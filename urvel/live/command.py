@@ -1,0 +1,82 @@
+"""``urvel live``: serve the dashboard, run the session until it ends, write its run folder.
+
+The order matters to whoever drives it (a person, a test): bad input fails before anything is served or
+written (one line, exit 2); then the page is served and one line ``dashboard: URL`` goes to stdout as
+soon as it can be opened; the session runs inside ``signals.deferred`` so that Ctrl-C (or SIGTERM) ends
+it like the page's stop and its folder is still written (exit 0); the page closes last.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from urvel.errors import RunError, UrvelError
+from urvel.live.changes import ChangeRefused, speed_of
+from urvel.runs.sinks import Outputs
+
+
+class LiveInputError(UrvelError):
+    """A bad option of ``urvel live`` (exit 2)."""
+
+    exit_code = 2
+
+
+def parse_speed(text: str) -> float | None:
+    """``--speed``: a factor in [0.1, 100] or "max" (None)."""
+    try:
+        return speed_of(text if text == "max" else float(text))
+    except ValueError as exc:  # ChangeRefused, or not a number
+        what = str(exc).removeprefix("speed: ") if isinstance(exc, ChangeRefused) else "expected a number or 'max'"
+        raise LiveInputError(f"--speed: {what}") from None
+
+
+def check_duration(duration_s: float | None) -> None:
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
+        raise LiveInputError(f"--duration: expected a positive number of seconds, got {duration_s:g}")
+
+
+def serve(
+    scenario_path: Path,
+    overrides: list[str],
+    host: str,
+    port: int,
+    speed: str,
+    out: Path | None,
+    duration_s: float | None,
+    outputs: Outputs,
+    open_browser: bool,
+) -> tuple[dict | None, Path]:
+    """Run one live session from the page; its summary (None: no step was run) and its folder."""
+    from urvel import scenario as sc
+    from urvel import signals
+    from urvel.live import record, session_for
+    from urvel.live.page import Dashboard
+    from urvel.scenario.badinput import blame_override
+
+    factor = parse_speed(speed)
+    check_duration(duration_s)
+    model, _ = sc.load(scenario_path, overrides)
+    try:
+        session = session_for(model, str(scenario_path), scenario_path.parent, factor, duration_s)
+    except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
+        raise blame_override(exc, sc.override_paths(overrides)) from None
+    out_dir = out or Path("recordings") / f"{model.name}-live"
+    try:
+        dashboard = Dashboard(session, host, port)
+    except OSError as exc:
+        raise RunError(f"--port: {exc}") from None  # in use, or a host not of this machine
+    try:
+        print(f"dashboard: {dashboard.url}", flush=True)
+        if open_browser:
+            import webbrowser
+
+            webbrowser.open(dashboard.url)
+        with signals.deferred() as stop:
+            summary = record(session, out_dir, outputs, lambda: stop.hit)
+    finally:
+        dashboard.close()
+    if summary is None:
+        print("no step was run: nothing written", file=sys.stderr)
+    return summary, out_dir
