@@ -22,6 +22,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("loop", ("urvel.simulate",)),
     ("recorders", ("urvel.recorders", "urvel.analysis.metrics")),
     ("runs", ("urvel.runs",)),
+    ("live", ("urvel.live",)),
     ("sweeps", ("urvel.sweeps",)),
     ("analysis", ("urvel.analysis",)),
     ("commands", ("urvel.tables", "urvel.cli", "urvel.__main__")),

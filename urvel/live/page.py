@@ -1,4 +1,4 @@
-"""The dashboard: a viser server with the session's controls, readouts and 3D view, refreshed at 25 Hz.
+"""The dashboard: a viser server with the session's controls, readouts and 3D view, refreshed at 20 Hz.
 
 ``Dashboard(session, host, port)`` binds host:port (port 0: a free one; ``.url`` says which) and serves
 the page; a thread reads ``session.readout`` (swapped in whole by the loop, so never half-updated) every
@@ -21,7 +21,7 @@ from urvel.live.gauges import Readouts
 from urvel.live.scene3d import RobotScene
 from urvel.live.session import LiveSession
 
-REFRESH_S = 0.04  # the page's refresh period [s] (25 Hz)
+REFRESH_S = 0.05  # the page's refresh period [s] (20 Hz)
 
 
 def check_port_free(host: str, port: int) -> None:
@@ -56,7 +56,7 @@ class Dashboard:
         self.session = session
         self.host, self.port = host, self.server.get_port()
         gui = self.server.gui
-        gui.configure_theme(control_layout="fixed", control_width="large", show_logo=False, show_share_button=False)
+        gui.configure_theme(control_width="large", show_logo=False, show_share_button=False)
         with gui.add_folder("controls"):
             self.controls = Controls(gui, session)
         with gui.add_folder("readouts"):
