@@ -20,20 +20,27 @@ CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def sim_time_s(page) -> float:
-    text = page.locator("[data-readout=t_s]").inner_text(timeout=20_000)
-    return float(text.removesuffix(" s"))
+def readout(page, name: str) -> str:
+    """The text of a readout (data-readout=name), read at once: the readouts are redrawn 20 times a second,
+    so a locator's element is often gone before it can be read."""
+    script = f"document.querySelector('[data-readout={name}]')?.textContent ?? ''"
+    return page.evaluate(script)
 
 
-def wait_sim_time(page, after_s: float, timeout_s: float = 30.0) -> float:
-    """Wait until the page shows a sim time past ``after_s``; the time shown."""
+def wait_readout(page, name: str, ok, what: str, timeout_s: float = 60.0) -> str:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        t = sim_time_s(page)
-        if t > after_s:
-            return t
+        text = readout(page, name)
+        if text and ok(text):
+            return text
         page.wait_for_timeout(100)
-    raise AssertionError(f"the page's sim time stayed at or below {after_s} s")
+    raise AssertionError(f"the page's {name} never showed {what} (last: {readout(page, name)!r})")
+
+
+def wait_sim_time(page, after_s: float) -> float:
+    """Wait until the page shows a sim time past ``after_s``; the time shown."""
+    text = wait_readout(page, "t_s", lambda t: float(t.removesuffix(" s")) > after_s, f"> {after_s} s")
+    return float(text.removesuffix(" s"))
 
 
 def screenshot(page, path: Path) -> None:
@@ -60,25 +67,26 @@ def test_page_changes_are_logged_and_the_session_replays(tmp_path, browser):
     out = tmp_path / "live"
     args = ["live", str(ROOT / "configs/exercise_5_4.yaml"), "--port", "0", "--speed", "5"]
     proc = urvel(*args, "--no-mcap", "--no-rrd", "--out", str(out), "-q", cwd=tmp_path)
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page = browser.new_page(viewport={"width": 1000, "height": 700})
+    page.set_default_timeout(90_000)  # software WebGL on a busy 2-core machine: a page can lag seconds
     try:
         line = proc.stdout.readline()
         assert re.fullmatch(r"dashboard: http://127\.0\.0\.1:\d+\n", line), (line, proc.stderr.read())
         page.goto(line.split(" ", 1)[1].strip())
-        page.get_by_label("K_orientation").wait_for(timeout=90_000)  # software WebGL on a busy machine: slow
+        page.get_by_label("K_orientation", exact=True).wait_for(timeout=90_000)  # software WebGL on a busy machine: slow
         t = wait_sim_time(page, 0.2)
 
         lam = page.locator("xpath=//label[normalize-space(.)='lambda']/following::input[@inputmode='decimal'][1]")
-        lam.fill("0.2")
-        lam.press("Enter")
+        lam.fill("0.2")  # the number box sends as it changes
+        wait_readout(page, "lam", lambda text: text == "0.2", "λ = 0.2")  # the loop's λ
         t = wait_sim_time(page, t + 1.0)
 
-        page.get_by_label("target").click()
+        page.get_by_role("combobox", name="target", exact=True).click()
         page.get_by_role("option", name="singular_2", exact=True).click()
-        page.locator("[data-readout=status]", has_text="target singular_2").wait_for(timeout=20_000)
+        wait_readout(page, "status", lambda text: "target singular_2" in text, "the new target")
         t = wait_sim_time(page, t + 1.0)
 
-        page.get_by_label("reset").check()
+        page.get_by_label("reset", exact=True).check()
         t = wait_sim_time(page, t + 1.0)
         page.get_by_role("button", name="stop").click()
         _, err = proc.communicate(timeout=60)

@@ -100,7 +100,8 @@ class Readouts:
         self.status.content = (
             f'<div style="font-size:0.85em" data-readout="status">sim time <b data-readout="t_s">{r.t_s:.2f} s</b>'
             f' · step {r.steps} · speed <b data-readout="speed_achieved">{r.speed_achieved:.2f}×</b>'
-            f" (asked {asked}) · {state} · target <b>{html.escape(r.target)}</b></div>"
+            f" (asked {asked}) · {state} · target <b>{html.escape(r.target)}</b>"
+            f' · λ <b data-readout="lam">{r.lam:.3g}</b></div>'
         )
         self.gauges.content = gauge_html(
             "w_position", r.w_position, self.w_position_top, "m³"
