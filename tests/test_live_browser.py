@@ -73,10 +73,14 @@ def test_page_changes_are_logged_and_the_session_replays(tmp_path, browser):
         line = proc.stdout.readline()
         assert re.fullmatch(r"dashboard: http://127\.0\.0\.1:\d+\n", line), (line, proc.stderr.read())
         page.goto(line.split(" ", 1)[1].strip())
-        page.get_by_label("K_orientation", exact=True).wait_for(timeout=90_000)  # software WebGL on a busy machine: slow
+        page.get_by_label("K_orientation", exact=True).wait_for(
+            timeout=90_000
+        )  # software WebGL on a busy machine: slow
         t = wait_sim_time(page, 0.2)
 
-        lam = page.locator("xpath=//label[normalize-space(.)='lambda']/following::input[@inputmode='decimal'][1]")
+        lam = page.locator(
+            "xpath=//label[normalize-space(.)='lambda']/following::input[@inputmode='decimal'][1]"
+        )
         lam.fill("0.2")  # the number box sends as it changes
         wait_readout(page, "lam", lambda text: text == "0.2", "λ = 0.2")  # the loop's λ
         t = wait_sim_time(page, t + 1.0)
@@ -111,7 +115,9 @@ def test_page_changes_are_logged_and_the_session_replays(tmp_path, browser):
         assert abs(at / dt - round(at / dt)) < 1e-6, at  # at a step
 
     replay = tmp_path / "replay"
-    run = urvel("run", str(out / "scenario.yaml"), "--no-mcap", "--no-rrd", "--out", str(replay), cwd=tmp_path)
+    run = urvel(
+        "run", str(out / "scenario.yaml"), "--no-mcap", "--no-rrd", "--out", str(replay), cwd=tmp_path
+    )
     _, err = run.communicate(timeout=120)
     assert run.returncode == 0, err
     live_summary, replay_summary = (json.loads((d / "summary.json").read_text()) for d in (out, replay))

@@ -102,3 +102,13 @@ def test_port_in_use_is_refused():
         port = taken.getsockname()[1]
         with pytest.raises(OSError, match=f"127.0.0.1:{port}"):
             Dashboard(session, "127.0.0.1", port)
+
+
+def test_controls_follow_changes_made_elsewhere(live):
+    """A change submitted to the session by someone else (another page, a script) shows in the controls."""
+    session, dashboard = live
+    session.submit("target", "target_3")
+    session.submit("velocity_limit", "scale")
+    until(lambda: dashboard.controls.target.value == "target_3")
+    until(lambda: dashboard.controls.velocity_limit.value == "scale")
+    assert [ev.event.target for ev in session.log if ev.event.target] == ["target_3"]  # set back quietly

@@ -204,9 +204,12 @@ def live(
     scenario: ScenarioArg = None,
     host: Annotated[str, typer.Option(help="Address to serve the page on.")] = "127.0.0.1",
     port: Annotated[int, typer.Option(min=0, max=65535, help="Port; 0: a free one.")] = 8080,
-    speed: Annotated[str, typer.Option(metavar="X", help="Sim time per wall time, 0.1 to 100, or max.")] = "1.0",
+    speed: Annotated[
+        str, typer.Option(metavar="X", help="Sim time per wall time, 0.1 to 100, or max.")
+    ] = "1.0",
     out: Annotated[
-        Path | None, typer.Option(parser=_folder, metavar="DIR", help="Run folder; default recordings/<name>-live/.")
+        Path | None,
+        typer.Option(parser=_folder, metavar="DIR", help="Run folder; default recordings/<name>-live/."),
     ] = None,
     set_: SetOpt = None,
     duration: Annotated[float | None, typer.Option(metavar="S", help="End at this sim time [s].")] = None,

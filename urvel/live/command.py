@@ -28,7 +28,11 @@ def parse_speed(text: str) -> float | None:
     try:
         return speed_of(text if text == "max" else float(text))
     except ValueError as exc:  # ChangeRefused, or not a number
-        what = str(exc).removeprefix("speed: ") if isinstance(exc, ChangeRefused) else "expected a number or 'max'"
+        what = (
+            str(exc).removeprefix("speed: ")
+            if isinstance(exc, ChangeRefused)
+            else "expected a number or 'max'"
+        )
         raise LiveInputError(f"--speed: {what}") from None
 
 

@@ -16,6 +16,7 @@ from typing import Any
 import viser
 
 from urvel.live.changes import ChangeRefused
+from urvel.live.readout import Readout
 from urvel.live.session import LiveSession
 
 SPEEDS = ("0.1", "0.2", "0.5", "1", "2", "5", "10", "20", "50", "100", "max")  # the speed menu (×)
@@ -33,16 +34,19 @@ class Controls:
         self.session = session
         plan, r = session.plan, session.readout
         self._quiet = False  # set while the page itself sets a control back: not a change from a user
+        self._last: dict[str, Any] = {}  # the session's values at the last refresh (follow)
         kinds = ["singular" if s else "target" for s in plan.goal_is_singular]
         self.target = gui.add_dropdown(
             "target", list(plan.goal_names), initial_value=r.target,
-            hint="the goal: " + ", ".join(f"{n} ({k})" for n, k in zip(plan.goal_names, kinds)),
+            hint="the goal: " + ", ".join(f"{n} ({k})" for n, k in zip(plan.goal_names, kinds, strict=True)),
         )  # fmt: skip
         top = max(LAMBDA_MAX, 2.0 * plan.lam)
         self.lam = gui.add_slider("lambda", min=0.0, max=top, step=0.001, initial_value=float(plan.lam))
         self.K_position = gui.add_number("K_position", float(r.K_position), step=0.1)
         self.K_orientation = gui.add_number("K_orientation", float(r.K_orientation), step=0.1)
-        self.velocity_limit = gui.add_dropdown("velocity_limit", ["clip", "scale"], initial_value=r.velocity_limit)
+        self.velocity_limit = gui.add_dropdown(
+            "velocity_limit", ["clip", "scale"], initial_value=r.velocity_limit
+        )
         self.reset = gui.add_checkbox("reset", r.reset, hint="drive every joint back to its reset position")
         speeds = list(SPEEDS)
         if speed_label(r.speed) not in speeds:
@@ -70,7 +74,9 @@ class Controls:
         wire(self.pause, "pause", bool, lambda: now().paused)
         self.stop.on_click(lambda event: self.ask("stop", True, event.client, lambda: None))
 
-    def ask(self, control: str, value: Any, client: viser.ClientHandle | None, restore: Callable[[], None]) -> None:
+    def ask(
+        self, control: str, value: Any, client: viser.ClientHandle | None, restore: Callable[[], None]
+    ) -> None:
         """Submit one change; show a refusal and set the control back."""
         try:
             self.session.submit(control, value)
@@ -97,7 +103,17 @@ class Controls:
         finally:
             self._quiet = False
 
-    def follow(self, message: str) -> None:
-        """A refusal found when the session applied a change (another change came first)."""
-        if message:
-            self.show(message)
+    def follow(self, r: Readout) -> None:
+        """Show what the session changed itself, or another page did: a control whose value in the session
+        moved since the last refresh is set to it (one the user has just moved, not yet applied, is left).
+        And a refusal found when the session applied a change (another change came first)."""
+        now = {
+            "target": r.target, "K_position": r.K_position, "K_orientation": r.K_orientation,
+            "velocity_limit": r.velocity_limit, "reset": r.reset, "speed": speed_label(r.speed), "pause": r.paused,
+        }  # fmt: skip
+        for name, value in now.items():
+            if self._last.get(name, value) != value:
+                self._set(getattr(self, name), value)
+        self._last = now
+        if r.message:
+            self.show(r.message)

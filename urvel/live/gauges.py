@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import viser
+from viser import uplot
 
 from urvel.live.readout import HISTORY_S, Readout
 from urvel.plan import Plan
@@ -79,10 +80,13 @@ class Readouts:
         self.saturated = gui.add_html("")
         colours = series_colors(self.joints)
         nan = np.full(2, np.nan)
-        time_axis: dict = {"label": "t [s]"}
+        time_axis = uplot.Series(label="t [s]")
 
         def chart(title: str, names: list[str], rgb: list[tuple[int, int, int]]) -> viser.GuiUplotHandle:
-            series = (time_axis, *({"label": n, "stroke": _css(c), "width": 1.5} for n, c in zip(names, rgb)))
+            series = (
+                time_axis,
+                *(uplot.Series(label=n, stroke=_css(c), width=1.5) for n, c in zip(names, rgb, strict=True)),
+            )
             return gui.add_uplot(
                 data=(np.array([0.0, HISTORY_S]), *([nan] * len(names))), series=series, title=title,
                 height=170, aspect=2.0, scales={"x": {"time": False}}, cursor={"show": False},
@@ -103,9 +107,9 @@ class Readouts:
             f" (asked {asked}) · {state} · target <b>{html.escape(r.target)}</b>"
             f' · λ <b data-readout="lam">{r.lam:.3g}</b></div>'
         )
-        self.gauges.content = gauge_html(
-            "w_position", r.w_position, self.w_position_top, "m³"
-        ) + gauge_html("w_orientation", r.w_orientation, self.w_orientation_top, "")
+        self.gauges.content = gauge_html("w_position", r.w_position, self.w_position_top, "m³") + gauge_html(
+            "w_orientation", r.w_orientation, self.w_orientation_top, ""
+        )
         near = math.isfinite(r.sigma_min) and r.sigma_min < self.sigma_warn
         warning = (
             f' <span style="color:white;background:{_RED};padding:1px 5px;border-radius:3px"'
@@ -118,9 +122,11 @@ class Readouts:
         chips = "".join(
             f'<span style="padding:1px 4px;margin-right:3px;border-radius:3px;'
             f'background:{_RED if s else "#e9ecef"};color:{"white" if s else "#495057"}">{html.escape(j)}</span>'
-            for j, s in zip(self.joints, r.saturated)
+            for j, s in zip(self.joints, r.saturated, strict=True)
         )
-        self.saturated.content = f'<div style="font-size:0.75em;display:flex;flex-wrap:wrap;gap:2px">saturated: {chips}</div>'
+        self.saturated.content = (
+            f'<div style="font-size:0.75em;display:flex;flex-wrap:wrap;gap:2px">saturated: {chips}</div>'
+        )
         self._refreshes += 1
         h = r.history
         if h and len(h["t_s"]) >= 2 and (self._refreshes % PLOT_EVERY == 1 or not r.running):
@@ -128,5 +134,3 @@ class Readouts:
             self.q_plot.data = (t, *h["q_rad"].T)
             self.qd_plot.data = (t, *h["qd_rad_s"].T)
             self.error_plot.data = (t, h["position_error_m"], h["orientation_error_rad"])
-
-

@@ -49,7 +49,9 @@ class Dashboard:
     def __init__(self, session: LiveSession, host: str = "127.0.0.1", port: int = 8080):
         check_port_free(host, port)
         with _quiet_stdout():
-            self.server = viser.ViserServer(host=host, port=port, label=f"urvel live · {session.plan.scenario.name}", verbose=False)
+            self.server = viser.ViserServer(
+                host=host, port=port, label=f"urvel live · {session.plan.scenario.name}", verbose=False
+            )
         if port != 0 and self.server.get_port() != port:  # taken between the check and the bind
             self.close()
             raise OSError(f"{host}:{port}: cannot listen there (in use)")
@@ -82,7 +84,7 @@ class Dashboard:
         with self.server.atomic():
             self.readouts.update(r)
             self.scene.update(r.q_rad)
-            self.controls.follow(r.message)
+            self.controls.follow(r)
         self.server.flush()
 
     def _refresh_loop(self) -> None:

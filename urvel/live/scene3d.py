@@ -32,9 +32,13 @@ def visual_geometry(robot: Robot) -> pin.GeometryModel | None:
     package_dirs = [str(package_share_dir())]
     try:
         if robot.urdf_path is not None:
-            geom = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.VISUAL, package_dirs=package_dirs)
+            geom = pin.buildGeomFromUrdf(
+                robot.model, str(robot.urdf_path), pin.VISUAL, package_dirs=package_dirs
+            )
         else:
-            geom = pin.buildGeomFromUrdfString(robot.model, robot.urdf_text, pin.VISUAL, package_dirs=package_dirs)
+            geom = pin.buildGeomFromUrdfString(
+                robot.model, robot.urdf_text, pin.VISUAL, package_dirs=package_dirs
+            )
     except (ValueError, RuntimeError, OSError):  # a mesh that is not there, a format coal cannot read
         return None
     return geom if geom.ngeoms > 0 else None
@@ -88,8 +92,12 @@ class RobotScene:
         for j in range(1, model.njoints):
             self.paths.append(f"{self.paths[model.parents[j]]}/{model.names[j]}")
             M = self.data.liMi[j]
-            self.joints.append(scene.add_frame(self.paths[j], show_axes=False, position=M.translation, wxyz=_wxyz(M)))
-        self.moves = np.array([model.joints[j].shortname().startswith("JointModelP") for j in range(1, model.njoints)])
+            self.joints.append(
+                scene.add_frame(self.paths[j], show_axes=False, position=M.translation, wxyz=_wxyz(M))
+            )
+        self.moves = np.array(
+            [model.joints[j].shortname().startswith("JointModelP") for j in range(1, model.njoints)]
+        )
         drawn = 0
         geom = visual_geometry(robot)
         for obj in geom.geometryObjects if geom is not None else ():
@@ -110,8 +118,15 @@ class RobotScene:
                 )  # fmt: skip
         tool = model.frames[robot.tool_frame_id]
         path = f"{self.paths[tool.parentJoint]}/tool0"
-        scene.add_frame(path, axes_length=0.1 * size, axes_radius=0.004 * size, origin_radius=0.008 * size,
-                        origin_color=TOOL_RGB, position=tool.placement.translation, wxyz=_wxyz(tool.placement))
+        scene.add_frame(
+            path,
+            axes_length=0.1 * size,
+            axes_radius=0.004 * size,
+            origin_radius=0.008 * size,
+            origin_color=TOOL_RGB,
+            position=tool.placement.translation,
+            wxyz=_wxyz(tool.placement),
+        )
         scene.add_label(f"{path}/label", robot.tool_frame, font_screen_scale=0.8)
 
         pin.framesForwardKinematics(model, self.data, plan.q0)

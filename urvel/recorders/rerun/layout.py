@@ -161,9 +161,7 @@ def blueprint(plan: Plan, size_m: float) -> rrb.Blueprint:
             f"/{ERROR_VECTOR}",
         ],
         spatial_information=rrb.SpatialInformation(target_frame=plan.robot.base_frame, show_axes=False),
-        eye_controls=rrb.EyeControls3D(
-            position=eye, look_target=look, eye_up=(0.0, 0.0, 1.0)
-        ),
+        eye_controls=rrb.EyeControls3D(position=eye, look_target=look, eye_up=(0.0, 0.0, 1.0)),
         line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),
         # URDF primitives (a DH model's cylinders) are drawn as wireframes unless told otherwise.
         defaults=[rr.Cylinders3D.from_fields(fill_mode=solid), rr.Boxes3D.from_fields(fill_mode=solid)],
