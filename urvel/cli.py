@@ -224,6 +224,7 @@ def live(
     set_: SetOpt = None,
     duration: Annotated[float | None, typer.Option(metavar="S", help="End at this sim time [s].")] = None,
     open_: Annotated[bool, typer.Option("--open/--no-open", help="Open the page in the browser.")] = False,
+    rerun: Annotated[bool, typer.Option("--rerun/--no-rerun", help="Also stream to a Rerun viewer.")] = False,
     mcap: Annotated[bool, typer.Option("--mcap/--no-mcap", help="Write run.mcap (ROS 2).")] = True,
     rrd: Annotated[bool, typer.Option("--rrd/--no-rrd", help="Write run.rrd (Rerun).")] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
@@ -234,7 +235,7 @@ def live(
 
     path = scenario or default_scenario()
     outputs = Outputs(mcap=mcap, rrd=rrd)
-    summary, out_dir = serve(path, set_ or [], host, port, speed, out, duration, outputs, open_)
+    summary, out_dir = serve(path, set_ or [], host, port, speed, out, duration, outputs, open_, rerun)
     if summary is not None and not quiet:
         from urvel.tables import run_table
 

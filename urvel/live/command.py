@@ -16,6 +16,8 @@ from urvel.errors import RunError, UrvelError
 from urvel.live.changes import ChangeRefused, speed_of
 from urvel.runs.sinks import Outputs
 
+RERUN_PORT = 9876  # the viewer's own default: a viewer already listening there is reused
+
 
 class LiveInputError(UrvelError):
     """A bad option of ``urvel live`` (exit 2)."""
@@ -41,6 +43,21 @@ def check_duration(duration_s: float | None) -> None:
         raise LiveInputError(f"--duration: expected a positive number of seconds, got {duration_s:g}")
 
 
+def _with_viewer(outputs: Outputs) -> Outputs:
+    """``--rerun``: run.rrd is also streamed, chunk by chunk, to a Rerun viewer spawned for it."""
+    from dataclasses import replace
+
+    from urvel.recorders.rerun.viewer import HINT, needs_display, spawn_viewer
+
+    if not outputs.rrd:
+        raise LiveInputError("--rerun: streams run.rrd to the viewer: leave out --no-rrd")
+    if needs_display():
+        raise RunError(
+            "--rerun: no display for the viewer; " + HINT.format(path="RUN/run.rrd") + " afterwards"
+        )
+    return replace(outputs, rerun_viewer=spawn_viewer(RERUN_PORT))
+
+
 def serve(
     scenario_path: Path,
     overrides: list[str],
@@ -51,6 +68,7 @@ def serve(
     duration_s: float | None,
     outputs: Outputs,
     open_browser: bool,
+    rerun: bool = False,
 ) -> tuple[dict | None, Path]:
     """Run one live session from the page; its summary (None: no step was run) and its folder."""
     from urvel import scenario as sc
@@ -67,6 +85,8 @@ def serve(
     except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
         raise blame_override(exc, sc.override_paths(overrides)) from None
     out_dir = out or Path("recordings") / f"{model.name}-live"
+    if rerun:
+        outputs = _with_viewer(outputs)
     try:
         dashboard = Dashboard(session, host, port)
     except OSError as exc:

@@ -38,6 +38,7 @@ from urvel.streams import Chunk, Final, concat
 
 TICK_S = 0.01  # the loop looks at its queue and the clock at least this often [s]
 MAX_CALL_STEPS = 2000  # steps per call at most (at 1 kHz: 2 s of sim time)
+MAX_LAG_S = 0.5  # behind the clock by more than this (a stall), the session goes on from now [s]
 WRITE_EVERY_S = 0.25  # the files get the steps stepped so far at least this often [s]
 WRITE_STEPS = 2000  # … or once this many have accumulated
 
@@ -107,6 +108,9 @@ class LiveSession:
                 n = MAX_CALL_STEPS
             else:
                 n = step0 + int(self.speed * (now - wall0) / self.plan.dt_s) - done
+                if n * self.plan.dt_s > MAX_LAG_S * self.speed:  # fallen behind: go on from now, no rush
+                    wall0, step0 = now, done
+                    n = 1
             n = min(n, left, MAX_CALL_STEPS)
             if n <= 0:
                 self._tick(now)

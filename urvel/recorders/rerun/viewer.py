@@ -20,7 +20,7 @@ HINT = (
 )
 
 
-def _needs_display() -> bool:
+def needs_display() -> bool:
     return sys.platform not in ("darwin", "win32") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or os.environ.get("WAYLAND_SOCKET")
     )
@@ -33,7 +33,7 @@ def viewer_command(path: Path) -> list[str]:
 
 def view(path: Path) -> int:
     """Open ``path`` in the viewer and wait for it to close; RunError (exit 1) if it cannot start."""
-    if _needs_display():
+    if needs_display():
         raise RunError(
             f"cannot open the Rerun viewer: no display (DISPLAY is not set); {HINT.format(path=path)}"
         )
