@@ -221,10 +221,34 @@ def sweep(
         ),
     ] = None,
     jobs: Annotated[
-        int | None, typer.Option(min=1, metavar="N", help="Worker processes; default: the cores.")
+        int | None,
+        typer.Option(
+            min=1,
+            metavar="N",
+            help="Local Dask worker processes; default: the cores; 1 runs in this process.",
+        ),
     ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            metavar="ADDRESS",
+            help="Run on a running Dask cluster, tcp://HOST:PORT of its `dask scheduler` (default: "
+            "$DASK_SCHEDULER_ADDRESS). Its workers need the same urvel and numpy; with --record they "
+            "write the run folders themselves, so the sweep folder must be on a file system they share.",
+        ),
+    ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(
+            "--resume", help="Run only the variants an interrupted sweep into --out has not finished."
+        ),
+    ] = False,
     record: Annotated[
-        bool, typer.Option("--record/--no-record", help="Write each variant's MCAP and .rrd.")
+        bool,
+        typer.Option(
+            "--record/--no-record",
+            help="Write each variant's MCAP and .rrd (on a cluster: into a folder its workers share).",
+        ),
     ] = True,
     out: Annotated[
         Path | None,
@@ -238,15 +262,28 @@ def sweep(
     """Run every variant of a sweep, then write sweep.csv, figures/*.png and report.md."""
     from urvel import signals
     from urvel.analysis.report import build
+    from urvel.analysis.study import RunData, Study
+    from urvel.analysis.table import csv_text
+    from urvel.atomic import write_text_atomic
     from urvel.runs.runner import Outputs
     from urvel.sweeps.variants import plan_sweep, run_sweep
 
     plan = plan_sweep(axis, scenario or default_scenario(), values, set_)
     out_dir = out or plan.default_out
+    axes = tuple(a.name for a in plan.axes)
+
+    def rows(done: list) -> None:  # sweep.csv as the batches finish; `build` rewrites it from the folders
+        runs = tuple(RunData(out_dir / v.label, v.label, dict(v.values), s, {}, None) for v, s in done)
+        write_text_atomic(out_dir / "sweep.csv", csv_text(Study(out_dir, axes, runs)))
+
     with signals.deferred() as stop:
-        interrupted = run_sweep(plan, out_dir, Outputs(mcap=record, rrd=record), jobs, progress=not quiet)
+        interrupted = run_sweep(
+            plan, out_dir, Outputs(mcap=record, rrd=record), jobs, not quiet, scheduler, resume, rows
+        )
     if interrupted:
-        typer.echo("interrupted: the variants stopped early; rebuild with urvel report", err=True)
+        typer.echo(
+            "interrupted: the finished variants are kept; finish with the same command and --resume", err=True
+        )
         raise typer.Exit(signals.exit_code(stop.signum))
     build(out_dir, table=not quiet)
     if not quiet:

@@ -14,7 +14,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from contextlib import contextmanager, suppress
+from contextlib import contextmanager, nullcontext, suppress
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -88,15 +88,18 @@ def run_plans(
     out_dirs: list[Path],
     outputs: Outputs = Outputs(),
     on_chunk: Callable[[int], None] | None = None,
+    stop: signals.Stop | None = None,
 ) -> list[RunResult]:
     """Run every plan, stepping compatible ones together; each writes its own folder.
 
     After a stop signal the batch being run finishes its chunk and is written; later batches are not
     run (and their folders are left as they were). A signal before any batch ran raises
-    signals.Interrupted, with nothing written.
+    signals.Interrupted, with nothing written. ``stop``: a Stop to obey instead of the signals (a Dask
+    worker's thread, where no signal handler can be installed; urvel.sweeps.batches).
     """
     results: list[RunResult | None] = [None] * len(plans)
-    with signals.deferred() as stop, _switch_interval(SWITCH_INTERVAL_S):
+    scope = signals.deferred() if stop is None else nullcontext(stop)
+    with scope as stop, _switch_interval(SWITCH_INTERVAL_S):
         for idx in group(plans):
             if stop.hit:
                 break

@@ -1,3 +1,3 @@
-"""Sweeps: axes expanded into validated variants (``variants``), run batch by batch into one sweep
-folder (``run``), across worker processes (``pool``).
+"""Sweeps: axes expanded into validated variants (``variants``), cut into batches (``batches``), run in
+this process or on a Dask cluster (``execute``, ``cluster``) into one sweep folder (``run``, ``manifest``).
 """

@@ -6,7 +6,7 @@ rebuilt from a deep copy of that mapping and validated like a scenario file, so 
 as ``error: <file>: <key>: <what>`` before anything runs.
 
 Variants that share a robot and a step count step together as one batch (urvel.simulate); with
-``jobs > 1`` the batches are split across processes (urvel.sweeps.pool). Either way a variant gives the same
+``jobs > 1`` the batches run on Dask workers (urvel.sweeps.batches). Either way a variant gives the same
 bits as the same scenario run alone. urvel.sweeps.run runs a sweep into its folder.
 """
 
@@ -24,10 +24,9 @@ import yaml
 from urvel.plan import Plan, build_plan
 from urvel.scenario import ScenarioError, apply_overrides, parse_value, read_yaml, set_path, validate
 from urvel.scenario.badinput import nonfinite
-from urvel.sweeps.pool import shares
 from urvel.sweeps.run import run_sweep
 
-__all__ = ["Axis", "Sweep", "Variant", "expand", "make_axis", "plan_sweep", "run_sweep", "shares"]
+__all__ = ["Axis", "Sweep", "Variant", "expand", "make_axis", "plan_sweep", "run_sweep"]
 
 DEFAULT_LAMBDAS = (0.0, 0.01, 0.05, 0.1, 0.2)
 DEFAULT_WEIGHTS = ("1:0.1", "1:0.5", "1:1", "1:2")
