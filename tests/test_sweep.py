@@ -11,7 +11,9 @@ from helpers import invoke
 
 from urvel.recorders.series import load_series
 from urvel.runs.runner import Outputs, run_plans
-from urvel.sweeps.variants import plan_sweep, run_sweep, shares
+from urvel.simulate import group
+from urvel.sweeps.batches import MAX_BATCH, MIN_BATCH_S, RUN_STEP_S, batches
+from urvel.sweeps.variants import plan_sweep, run_sweep
 
 # 1.2 s at dt = 0.01: a target, then the exercise's horizontal singular configuration as a goal.
 TINY = """
@@ -109,13 +111,13 @@ def test_each_variant_equals_the_same_scenario_run_alone(tiny, tmp_path):
         assert same_series(out / f"lambda={lam}", alone)
 
 
-@pytest.mark.parametrize("jobs", [1, 2])
-def test_batched_and_parallel_sweeps_equal_sequential_runs(tiny, tmp_path, jobs):
-    """A grid run as one batch, or split over 2 processes, gives the bits of each variant run on its own."""
+def test_batched_sweeps_equal_sequential_runs(tiny, tmp_path):
+    """A grid run as one batch gives the bits of each variant run on its own (the Dask executor is held
+    to the same in tests/test_dask.py)."""
     sweep = plan_sweep("grid", tiny)
     assert len(sweep.variants) == 4
     out = tmp_path / "sweep"
-    assert run_sweep(sweep, out, jobs=jobs, progress=False) is False
+    assert run_sweep(sweep, out, jobs=1, progress=False) is False
     for v in sweep.variants:
         alone = tmp_path / "alone" / v.label
         run_plans([v.plan], [alone], Outputs(mcap=False, rrd=False))
@@ -125,12 +127,25 @@ def test_batched_and_parallel_sweeps_equal_sequential_runs(tiny, tmp_path, jobs)
     assert len({json.dumps(summary(out / v.label)) for v in sweep.variants}) == 4
 
 
-def test_shares_split_every_batch_across_workers(tiny):
-    """Each worker gets a slice of each compatible group, and every variant is run exactly once."""
-    plans = [v.plan for v in plan_sweep("lambda", tiny, "0,0.01,0.02,0.05,0.1").variants]
-    parts = shares(plans, 2)
-    assert sorted(i for p in parts for i in p) == list(range(5))
-    assert [len(p) for p in parts] == [3, 2]
+@pytest.mark.parametrize(("duration", "workers"), [(1.2, 2), (400.0, 3), (4000.0, 2)])
+def test_batches_hold_whole_compatible_variants_and_a_second_of_work(tiny, duration, workers):
+    """Batches cover every variant once, never mix step counts, hold at most MAX_BATCH variants and at
+    least half of MIN_BATCH_S of estimated work unless their group is one batch, and a group of enough
+    work gives every worker a batch."""
+    lams = ",".join(str(k / 100) for k in range(40))
+    plans = [v.plan for v in plan_sweep("lambda", tiny, lams, [f"simulation.duration={duration}"]).variants]
+    plans += [v.plan for v in plan_sweep("lambda", tiny, "0,0.5", ["simulation.duration=0.8"]).variants]
+    parts = batches(plans, Outputs(mcap=False, rrd=False), workers)
+    assert sorted(i for p in parts for i in p) == list(range(len(plans)))
+    for members in (set(g) for g in group(plans)):
+        mine = [p for p in parts if p[0] in members]
+        assert all(set(p) <= members and len(p) <= MAX_BATCH for p in mine)
+        variant_s = plans[mine[0][0]].n_steps * RUN_STEP_S[False]
+        if len(mine) > 1:
+            assert all(len(p) * variant_s >= MIN_BATCH_S / 2 for p in mine)
+        if len(members) * variant_s >= 2 * workers * MIN_BATCH_S:
+            assert len(mine) >= workers
+    assert len(parts) > 2 if duration > 100 else len(parts) == 2
 
 
 def test_weights_sweep_sets_both_gain_matrices(tiny, tmp_path):

@@ -24,7 +24,8 @@ from urvel import signals
 from urvel.errors import RunError
 from urvel.sweeps.batches import version_mismatch, versions
 
-CONNECT_TIMEOUT_S = 5  # an unreachable scheduler is reported well within 10 s of start-up
+PROBE_TIMEOUT_S = 5  # a TCP connect first: a refused or unroutable address fails fast, in one line
+CONNECT_TIMEOUT_S = 10
 WORKERS_TIMEOUT_S = 30  # a scheduler without any worker
 
 
@@ -95,8 +96,9 @@ def remote_client(address: str) -> Iterator[Any]:
 
     _quiet()
     try:
+        _probe(address)
         client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
+    except Exception as exc:  # refused, timed out, not an address, or not a Dask scheduler at all
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise RunError(f"cannot reach the Dask scheduler at {address}: {reason}") from None
     try:
@@ -109,6 +111,18 @@ def remote_client(address: str) -> Iterator[Any]:
     finally:
         with suppress(Exception):
             client.close()
+
+
+def _probe(address: str) -> None:
+    """Open and close a TCP connection to a ``tcp://`` scheduler (Dask itself retries until its timeout)."""
+    import socket
+
+    from distributed.comm import parse_address, parse_host_port
+
+    scheme, location = parse_address(address)
+    if scheme == "tcp":
+        with socket.create_connection(parse_host_port(location), timeout=PROBE_TIMEOUT_S):
+            pass
 
 
 def check_versions(found: dict[str, dict[str, str]]) -> None:
