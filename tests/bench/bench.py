@@ -8,7 +8,7 @@ to the floor measured in this process, in this run: ratios are stable where abso
     single      the exercise scenario, one run, no MCAP/.rrd (summary.json and series.npz are written)
     recorded    the same with MCAP and .rrd
     sweep       32 λ variants of the exercise, no recording, stepped as one batch: µs per run-step
-    jobs        the same sweep with --jobs 2 against --jobs 1: throughput ratio
+    dask        256 variants, --jobs 2 against one core; Dask's overhead per variant (tests/bench/bench_dask.py)
     peers       the same task in roboticstoolbox-python, pink and a naive numpy loop (tests/bench/peers.py)
     memory      peak RSS of a recorded run of 10 000 steps against 1 000 000 steps (subprocesses)
     start-up    `urvel run --help` and a 1-step run, wall time (subprocesses)
@@ -29,6 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import bench_dask
 import numpy as np
 import pinocchio as pin
 
@@ -46,7 +47,6 @@ TARGETS = {  # name: (what is compared, bound, "max" or "min")
     "single": ("single / floor", 8.0, "max"),
     "recorded": ("recorded / single", 2.0, "max"),
     "sweep": ("sweep per run-step / floor", 3.0, "max"),
-    "jobs": ("jobs 2 / jobs 1 throughput", 1.7, "min"),
     "memory": ("RSS 1M steps / RSS 10k steps", 2.0, "max"),
     "peers": ("each peer / urvel single", 5.0, "min"),
 }
@@ -198,10 +198,11 @@ def main() -> None:
         console.print("[dim]single and recorded runs …[/]")
         runs = bench_runs(plan, tmp, args.repeats)
         floor.measure()
-        console.print("[dim]32-variant λ sweep, --jobs 1 and --jobs 2 …[/]")
+        console.print("[dim]32-variant λ sweep …[/]")
         sweep_1 = bench_sweep(tmp, 1, 3)
         floor.measure()
-        sweep_2 = bench_sweep(tmp, 2, 3)
+        console.print("[dim]Dask: 256 variants on 2 workers and on one core; overhead per variant …[/]")
+        dask = bench_dask.measure()
         floor.measure()
         console.print("[dim]memory: 10 000 and 1 000 000 recorded steps …[/]")
         memory = bench_memory(tmp)
@@ -216,7 +217,6 @@ def main() -> None:
         "single": runs["single"] / f,
         "recorded": runs["recorded"] / runs["single"],
         "sweep": sweep_us / f,
-        "jobs": sweep_1 / sweep_2,
         "memory": memory[1_000_000]["peak_rss_mb"] / memory[10_000]["peak_rss_mb"],
     }
     ok_peers = [p for p in peer_rows if p.get("status") == "ok"]
@@ -230,7 +230,7 @@ def main() -> None:
         sweep_variants=len(SWEEP_LAMBDAS),
         sweep_us_per_run_step=sweep_us,
         sweep_jobs1_s=sweep_1,
-        sweep_jobs2_s=sweep_2,
+        dask=dask,
         memory=memory,
         startup=startup,
         peers=peer_rows,
@@ -261,12 +261,8 @@ def main() -> None:
         f"{ratios['sweep']:.1f}",
         verdict("sweep", ratios["sweep"]),
     )
-    table.add_row(
-        "sweep, --jobs 2",
-        f"{sweep_2:.1f} s vs {sweep_1:.1f} s",
-        "",
-        f"{ratios['jobs']:.2f}× throughput: {verdict('jobs', ratios['jobs'])}",
-    )
+    for item, measured, target in bench_dask.rows(dask):
+        table.add_row(item, measured, "", target)
     for p in peer_rows:
         if p.get("status") == "ok":
             us = p["us_per_step"]
