@@ -20,20 +20,21 @@ from processes import alive, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 DASK = Path(sys.executable).with_name("dask")
-# 12 λ variants of 42 000 steps: two batches of about a second each (urvel.sweeps.batches)
+# 8 λ variants of 10 000 steps, cut into batches of 3, 3 and 2 (0.1 s each, estimated; urvel.sweeps.batches)
 SCENARIO = """
 name: dasky
 robot: {model: ur3e, joint_velocity_limit: 0.7}
-simulation: {dt: 0.002, duration: 84.0, initial: [0, -pi/2, pi/2, -pi/2, -pi/2, 0]}
+simulation: {dt: 0.002, duration: 20.0, initial: [0, -pi/2, pi/2, -pi/2, -pi/2, 0]}
 targets:
   t1: {joints: [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]}
 singular:
   s2: [pi/3, 0, 0, -pi/2, 0, 0]
 schedule:
   - {at: 0.0, target: t1}
-  - {at: 40.0, target: s2}
+  - {at: 10.0, target: s2}
 """
-VALUES = ",".join(str(k / 100) for k in range(12))
+VALUES = ",".join(str(k / 100) for k in range(8))
+ENV = {**os.environ, "URVEL_MIN_BATCH_S": "0.1"}  # several batches from a sweep of a few seconds
 
 
 def free_port() -> int:
@@ -103,7 +104,7 @@ def reference(scenario, tmp_path_factory) -> Path:
 
 def on_cluster(scenario: Path, out: Path, address: str, *extra: str) -> subprocess.Popen:
     return urvel("sweep", "lambda", str(scenario), "--values", VALUES, "--no-record", "-q", "--out", str(out),
-                 "--scheduler", address, *extra, cwd=out.parent)  # fmt: skip
+                 "--scheduler", address, *extra, cwd=out.parent, env=ENV)  # fmt: skip
 
 
 def outputs(folder: Path) -> dict[str, bytes]:
@@ -113,12 +114,12 @@ def outputs(folder: Path) -> dict[str, bytes]:
 
 
 def test_a_sweep_on_the_cluster_equals_the_in_process_sweep(cluster, scenario, reference, tmp_path):
-    """Two batches on two `dask worker`s: sweep.csv, report.md and the figures are the in-process bytes."""
+    """Three batches on two `dask worker`s: sweep.csv, report.md and the figures are the in-process bytes."""
     out = tmp_path / "sw"
     proc = on_cluster(scenario, out, cluster.address)
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
     assert outputs(out) == outputs(reference)
-    assert len((out / "sweep.csv").read_text().splitlines()) == 13
+    assert len((out / "sweep.csv").read_text().splitlines()) == 9
 
 
 def test_a_worker_killed_mid_sweep_changes_no_result(cluster, scenario, reference, tmp_path):
@@ -132,7 +133,8 @@ def test_a_worker_killed_mid_sweep_changes_no_result(cluster, scenario, referenc
             return int(run.name.rsplit("-", 1)[1])
         return None
 
-    pid = wait_for(a_worker_stepping, what="a worker to step a batch")
+    pid = wait_for(lambda: a_worker_stepping() or proc.poll() is not None, what="a worker to step a batch")
+    assert proc.poll() is None, "the sweep ended before a worker was seen stepping"
     os.kill(pid, signal.SIGKILL)
     wait_for(lambda: not alive(pid), timeout_s=10, what="the worker to die")
     assert proc.wait(timeout=300) == 0, proc.stderr.read()
@@ -140,20 +142,20 @@ def test_a_worker_killed_mid_sweep_changes_no_result(cluster, scenario, referenc
 
 
 def test_interrupt_then_resume_gives_the_uninterrupted_outputs(cluster, scenario, reference, tmp_path):
-    """Ctrl-C after the first batch: exit 130, a valid sweep.csv of what finished; --resume (on the
+    """Ctrl-C after the first of 3 batches: exit 130, a valid sweep.csv of what finished; --resume (on the
     cluster) skips exactly the finished variants and ends with the uninterrupted bytes."""
     out = tmp_path / "sw"
     proc = urvel("sweep", "lambda", str(scenario), "--values", VALUES, "--no-record", "-q", "--jobs", "1",
-                 "--out", str(out), cwd=tmp_path)  # fmt: skip
+                 "--out", str(out), cwd=tmp_path, env=ENV)  # fmt: skip
     wait_for(lambda: (out / "sweep.csv").is_file() or proc.poll() is not None, what="the first batch")
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=120) == 130, "the sweep ended before the interrupt"
     rows = (out / "sweep.csv").read_text().splitlines()
     done = json.loads((out / ".urvel-sweep.json").read_text())["done"]
-    assert 0 < len(done) < 12 and len(rows) - 1 >= len(done)
+    assert 0 < len(done) < 8 and len(rows) - 1 >= len(done)
     resumed = on_cluster(scenario, out, cluster.address, "--resume")
     assert resumed.wait(timeout=300) == 0
-    assert f"skipped {len(done)} finished variant(s), running {12 - len(done)}" in resumed.stderr.read()
+    assert f"skipped {len(done)} finished variant(s), running {8 - len(done)}" in resumed.stderr.read()
     assert outputs(out) == outputs(reference)
 
 

@@ -34,6 +34,7 @@ from urvel.scenario import validate
 from urvel.simulate import group
 
 MIN_BATCH_S = 1.0  # a task shorter than this spends a noticeable share on Dask's own overhead
+MIN_BATCH_ENV = "URVEL_MIN_BATCH_S"  # another minimum [s]: coarser tasks for a busy scheduler, finer in tests
 MAX_BATCH = 64  # variants: a finer grain for progress and --resume, memory stays small
 BATCHES_PER_WORKER = 4
 # Estimated cost of one run-step [s] (make bench: about 4 µs without recording, 20 µs with MCAP and .rrd).
@@ -43,19 +44,29 @@ RUN_STEP_S = {False: 4e-6, True: 20e-6}
 def batches(plans: list[Plan], outputs: Outputs, workers: int) -> list[list[int]]:
     """The variants' indices cut into batches: each a slice of one compatible group (see above).
 
-    batch size b = min(MAX_BATCH, G, max(⌈MIN_BATCH_S / (N · RUN_STEP_S)⌉, ⌈G / (BATCHES_PER_WORKER · workers)⌉))
+    batch size b = min(MAX_BATCH, G, max(⌈min_batch_s() / (N · RUN_STEP_S)⌉, ⌈G / (BATCHES_PER_WORKER · workers)⌉))
     for a group of G variants of N steps; the group is then split into ⌈G / b⌉ near-equal slices.
     """
     per_step_s = RUN_STEP_S[outputs.mcap or outputs.rrd]
+    min_s = min_batch_s()
     out: list[list[int]] = []
     for idx in group(plans):
         variant_s = plans[idx[0]].n_steps * per_step_s
-        size = max(math.ceil(MIN_BATCH_S / variant_s), math.ceil(len(idx) / (BATCHES_PER_WORKER * workers)))
+        size = max(math.ceil(min_s / variant_s), math.ceil(len(idx) / (BATCHES_PER_WORKER * workers)))
         size = min(MAX_BATCH, len(idx), size)
         out += [
             [int(i) for i in part] for part in np.array_split(np.asarray(idx), math.ceil(len(idx) / size))
         ]
     return out
+
+
+def min_batch_s() -> float:
+    """``MIN_BATCH_S``, or the number in ``URVEL_MIN_BATCH_S`` if it holds a positive one."""
+    try:
+        value = float(os.environ.get(MIN_BATCH_ENV, ""))
+    except ValueError:
+        return MIN_BATCH_S
+    return value if math.isfinite(value) and value > 0 else MIN_BATCH_S
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ import json
 import os
 import shutil
 from collections.abc import Callable
-from contextlib import suppress
+from contextlib import nullcontext, suppress
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from urvel import signals
 from urvel.errors import RunError
@@ -100,7 +100,10 @@ def run_sweep(
     labels = [v.label for v in sweep.variants]
     axes = [a.name for a in sweep.axes]
     print_ = fingerprint(sweep, outputs)
-    with signals.deferred():
+    address = scheduler_address(scheduler)
+    # connect first: a scheduler that cannot be reached, or whose workers differ, leaves nothing written
+    remote = remote_client(address) if address is not None else nullcontext(None)
+    with remote as client, signals.deferred():
         made = make_parents(folder, shown)
         lock = FolderLock(folder, shown)
         try:
@@ -132,7 +135,7 @@ def run_sweep(
                 )
             progress_ = _Progress(sweep, folder, owned, print_, skipped, on_rows)
             interrupted = _run(
-                sweep, [shown / label for label in labels], outputs, jobs, scheduler, progress_, progress
+                sweep, [shown / label for label in labels], outputs, jobs, client, progress_, progress
             )
             if not interrupted:
                 removed, kept = remove_stale(folder, [v for v in owned if v not in labels])
@@ -182,7 +185,7 @@ def _run(
     out_dirs: list[Path],
     outputs: Outputs,
     jobs: int | None,
-    scheduler: str | None,
+    client: Any,
     state: _Progress,
     progress: bool,
 ) -> bool:
@@ -193,7 +196,6 @@ def _run(
     if not todo:
         return False
     plans = [sweep.variants[i].plan for i in todo]
-    address = scheduler_address(scheduler)
     bar = Progress(
         TextColumn("{task.description}"),
         BarColumn(),
@@ -211,14 +213,12 @@ def _run(
         state.advance = lambda n: bar.advance(task, n)
 
     with bar:
-        if address is not None:
-            with remote_client(address) as client:
-                workers = worker_threads(client)
-                parts = [[todo[k] for k in part] for part in batches(plans, outputs, workers)]
-                start(f"{workers} Dask worker thread(s) at {address}")
-                return run_on(
-                    client, sweep, parts, out_dirs, outputs, state.on_batch, not (outputs.mcap or outputs.rrd)
-                )
+        if client is not None:  # --scheduler: the workers share no file system unless they record
+            workers = worker_threads(client)
+            parts = [[todo[k] for k in part] for part in batches(plans, outputs, workers)]
+            start(f"{workers} Dask worker thread(s) at {client.scheduler.address}")
+            ship = not (outputs.mcap or outputs.rrd)
+            return run_on(client, sweep, parts, out_dirs, outputs, state.on_batch, ship)
         jobs = max(1, jobs or os.cpu_count() or 1)
         parts = [[todo[k] for k in part] for part in batches(plans, outputs, jobs)]
         workers = min(jobs, len(parts))
