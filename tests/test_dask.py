@@ -11,12 +11,17 @@ import socket
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
 import pytest
 from helpers import invoke, urvel
 from processes import alive, wait_for
+
+from urvel.analysis.study import load_study
+from urvel.analysis.table import csv_text
+from urvel.sweeps.variants import plan_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 DASK = Path(sys.executable).with_name("dask")
@@ -113,32 +118,57 @@ def outputs(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in files}
 
 
-def test_a_sweep_on_the_cluster_equals_the_in_process_sweep(cluster, scenario, reference, tmp_path):
-    """Three batches on two `dask worker`s: sweep.csv, report.md and the figures are the in-process bytes."""
+def sweep_csv(folder: Path) -> str:
+    """sweep.csv as `urvel report` writes it from the folder (without the figures, which take seconds)."""
+    return csv_text(load_study(folder))
+
+
+def test_a_sweep_on_the_cluster_equals_the_in_process_sweep(
+    cluster, scenario, reference, tmp_path, monkeypatch
+):
+    """Three batches on two `dask worker`s, their files sent back: sweep.csv is the in-process one, byte
+    for byte, and every variant's series.npz too."""
+    monkeypatch.setenv("URVEL_MIN_BATCH_S", ENV["URVEL_MIN_BATCH_S"])
     out = tmp_path / "sw"
-    proc = on_cluster(scenario, out, cluster.address)
-    assert proc.wait(timeout=300) == 0, proc.stderr.read()
-    assert outputs(out) == outputs(reference)
-    assert len((out / "sweep.csv").read_text().splitlines()) == 9
+    sweep = plan_sweep("lambda", scenario, VALUES)
+    assert run_sweep(sweep, out, progress=False, scheduler=cluster.address) is False
+    assert sweep_csv(out) == (reference / "sweep.csv").read_text()
+    assert len(sweep_csv(out).splitlines()) == 9
+    for v in sweep.variants:
+        assert (out / v.label / "series.npz").read_bytes() == (
+            reference / v.label / "series.npz"
+        ).read_bytes()
 
 
-def test_a_worker_killed_mid_sweep_changes_no_result(cluster, scenario, reference, tmp_path):
-    """kill -9 of a worker while it steps a batch: Dask runs the batch again, the sweep exits 0, and its
+def test_a_worker_killed_mid_sweep_changes_no_result(cluster, scenario, reference, tmp_path, monkeypatch):
+    """kill -9 of a worker while it steps a batch: Dask runs the batch again, the sweep completes, and its
     sweep.csv equals the in-process one."""
-    out = tmp_path / "sw"
-    proc = on_cluster(scenario, out, cluster.address)
+    monkeypatch.setenv("URVEL_MIN_BATCH_S", ENV["URVEL_MIN_BATCH_S"])
+    out, killed = tmp_path / "sw", []
 
-    def a_worker_stepping() -> int | None:
-        for run in cluster.tmp.glob("urvel-batch-*/.*.urvel-tmp-*"):
-            return int(run.name.rsplit("-", 1)[1])
-        return None
+    def kill_a_stepping_worker() -> None:
+        deadline = time.monotonic() + 120
+        while not killed and time.monotonic() < deadline:
+            for run in cluster.tmp.glob("urvel-batch-*/.*.urvel-tmp-*"):
+                pid = int(run.name.rsplit("-", 1)[1])
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+                break
+            time.sleep(0.02)
 
-    pid = wait_for(lambda: a_worker_stepping() or proc.poll() is not None, what="a worker to step a batch")
-    assert proc.poll() is None, "the sweep ended before a worker was seen stepping"
-    os.kill(pid, signal.SIGKILL)
-    wait_for(lambda: not alive(pid), timeout_s=10, what="the worker to die")
-    assert proc.wait(timeout=300) == 0, proc.stderr.read()
-    assert (out / "sweep.csv").read_bytes() == (reference / "sweep.csv").read_bytes()
+    killer = threading.Thread(target=kill_a_stepping_worker)
+    killer.start()
+    try:
+        assert (
+            run_sweep(plan_sweep("lambda", scenario, VALUES), out, progress=False, scheduler=cluster.address)
+            is False
+        )
+    finally:
+        killed.append(0)  # stops the thread if it found none
+        killer.join()
+    assert killed[0] != 0, "the sweep ended before a worker was seen stepping"
+    wait_for(lambda: not alive(killed[0]), timeout_s=10, what="the worker to die")
+    assert sweep_csv(out) == (reference / "sweep.csv").read_text()
 
 
 def test_interrupt_then_resume_gives_the_uninterrupted_outputs(cluster, scenario, reference, tmp_path):
