@@ -73,7 +73,7 @@ def bench_overhead(tmp: Path) -> dict:
     def out_dirs(name: str) -> list[Path]:
         return [tmp / name / v.label for v in sweep.variants]
 
-    warm = plan_sweep("lambda", EXERCISE, "0.05", ["simulation.duration=0.1"])
+    warm = plan_sweep("lambda", EXERCISE, "0.05")
     t0 = time.perf_counter()
     run_here(sweep, parts, out_dirs("here"), outputs, lambda b, o: None)
     here_s = time.perf_counter() - t0
@@ -88,7 +88,11 @@ def bench_overhead(tmp: Path) -> dict:
 def measure() -> dict:
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
-        return {"scaling": bench_scaling(tmp), "overhead": bench_overhead(tmp)}
+        scaling = bench_scaling(tmp)
+        print(f"scaling: {scaling}", flush=True)
+        overhead = bench_overhead(tmp)
+        print(f"overhead: {overhead}", flush=True)
+        return {"scaling": scaling, "overhead": overhead}
 
 
 def rows(result: dict) -> list[tuple[str, str, str]]:
