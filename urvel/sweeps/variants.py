@@ -6,7 +6,7 @@ and validated like a scenario file, so a bad value is reported as ``error: <file
 before anything runs.
 
 Variants that share a robot and a step count step together as one batch (urvel.simulate); with
-``jobs > 1`` the batches are split across processes (urvel.sweeps.pool). Either way a variant gives the same
+``jobs > 1`` the batches run on Dask workers (urvel.sweeps.batches). Either way a variant gives the same
 bits as the same scenario run alone. urvel.sweeps.run runs a sweep into its folder.
 """
 
@@ -21,7 +21,6 @@ from urvel.plan import Plan, build_plan
 from urvel.scenario import Scenario, ScenarioError, apply_overrides, read_yaml, validate
 from urvel.sweeps.axes import ALIASES, Axis, make_axis, split_values, value_label, with_keys
 from urvel.sweeps.draws import Draws, is_random, split_section
-from urvel.sweeps.pool import shares
 from urvel.sweeps.run import run_sweep
 
 __all__ = [
@@ -32,7 +31,6 @@ __all__ = [
     "make_axis",
     "plan_sweep",
     "run_sweep",
-    "shares",
     "value_label",
 ]
 
