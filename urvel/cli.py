@@ -12,15 +12,14 @@ command imports what it needs (numpy, pydantic, Pinocchio, numba, rerun) inside 
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
-from functools import wraps
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 from typer.core import TyperGroup
 
-from urvel.errors import UrvelError
+from urvel.cli_options import ScenarioArg, SetOpt, default_scenario, fail, folder_option, guarded, load_plan
+from urvel.cli_sweeps import report, sweep
 
 
 def _one_line(exc: Exception) -> str:
@@ -71,67 +70,6 @@ app = typer.Typer(
     rich_markup_mode=None,  # click's plain help: rich's formatter would add ~0.3 s to every --help
 )
 
-ScenarioArg = Annotated[
-    Path | None,
-    typer.Argument(
-        metavar="SCENARIO", help="Scenario YAML; default: the exercise scenario shipped with urvel."
-    ),
-]
-SetOpt = Annotated[
-    list[str] | None,
-    typer.Option("--set", metavar="PATH=VALUE", help="Override a key: path=value (repeatable)."),
-]
-
-
-def _folder(text: str) -> Path:
-    # Path("") is Path("."): an empty --out would write into the working directory
-    if not text.strip():
-        raise typer.BadParameter("must not be empty")
-    return Path(text)
-
-
-def default_scenario() -> Path:
-    """The exercise scenario shipped inside the package (configs/exercise_5_4.yaml is the same file)."""
-    from importlib import resources
-
-    return Path(str(resources.files("urvel") / "data" / "exercise_5_4.yaml"))
-
-
-def fail(message: str, code: int) -> typer.Exit:
-    typer.echo(f"error: {' '.join(message.splitlines())}", err=True)  # one line, whatever the message
-    return typer.Exit(code)
-
-
-def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Any UrvelError → one line ``error: <message>`` and its exit code (2 bad input, 1 a failed run)."""
-
-    @wraps(fn)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return fn(*args, **kwargs)
-        except UrvelError as exc:
-            raise fail(str(exc), exc.exit_code) from None
-
-    return wrapper
-
-
-def load_plan(scenario: Path | None, overrides: list[str] | None):
-    from urvel import scenario as sc
-    from urvel.plan import build_plan
-    from urvel.scenario.badinput import blame_override
-    from urvel.scenario.large_angles import large_angle_warning
-
-    path = scenario or default_scenario()
-    model, _ = sc.load(path, overrides or [])
-    try:
-        plan = build_plan(model, str(path), path.parent)
-    except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
-        raise blame_override(exc, sc.override_paths(overrides or [])) from None
-    warning = large_angle_warning(model, str(path))
-    if warning is not None:  # valid, so the run goes on (bad input stays one line: warned only once valid)
-        typer.echo(warning, err=True)
-    return plan
-
 
 @app.command()
 @guarded
@@ -139,7 +77,7 @@ def run(
     scenario: ScenarioArg = None,
     out: Annotated[
         Path | None,
-        typer.Option(parser=_folder, metavar="DIR", help="Run folder; default recordings/<name>/."),
+        typer.Option(parser=folder_option, metavar="DIR", help="Run folder; default recordings/<name>/."),
     ] = None,
     set_: SetOpt = None,
     mcap: Annotated[bool, typer.Option("--mcap/--no-mcap", help="Write run.mcap (ROS 2).")] = True,
@@ -219,7 +157,9 @@ def live(
     ] = "1.0",
     out: Annotated[
         Path | None,
-        typer.Option(parser=_folder, metavar="DIR", help="Run folder; default recordings/<name>-live/."),
+        typer.Option(
+            parser=folder_option, metavar="DIR", help="Run folder; default recordings/<name>-live/."
+        ),
     ] = None,
     set_: SetOpt = None,
     duration: Annotated[float | None, typer.Option(metavar="S", help="End at this sim time [s].")] = None,
@@ -248,105 +188,5 @@ def main() -> None:  # pragma: no cover - the console entry is urvel.__main__.ma
     sys.exit(entry())
 
 
-# --- sweeps and reports (urvel/sweeps/, urvel/analysis/) ------------------------------------------------------
-
-
-@app.command()
-@guarded
-def sweep(
-    axis: Annotated[
-        str,
-        typer.Argument(
-            metavar="AXIS",
-            help="lambda | weights | grid (the sweep: section, random draws too) | a dotted path (simulation.dt …).",
-        ),
-    ],
-    scenario: ScenarioArg = None,
-    values: Annotated[
-        str | None,
-        typer.Option(
-            metavar="LIST", help="Comma-separated: 0,0.01,0.05 (λ), 1:0.1,1:1 (weights), ur5,ur10 …"
-        ),
-    ] = None,
-    jobs: Annotated[
-        int | None,
-        typer.Option(
-            min=1,
-            metavar="N",
-            help="Local Dask worker processes; default: the cores; 1 runs in this process.",
-        ),
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            metavar="ADDRESS",
-            help="Run on a running Dask cluster, tcp://HOST:PORT of its `dask scheduler` (default: "
-            "$DASK_SCHEDULER_ADDRESS). Its workers need the same urvel and numpy; with --record they "
-            "write the run folders themselves, so the sweep folder must be on a file system they share.",
-        ),
-    ] = None,
-    resume: Annotated[
-        bool,
-        typer.Option(
-            "--resume", help="Run only the variants an interrupted sweep into --out has not finished."
-        ),
-    ] = False,
-    record: Annotated[
-        bool,
-        typer.Option(
-            "--record/--no-record",
-            help="Write each variant's MCAP and .rrd (on a cluster: into a folder its workers share).",
-        ),
-    ] = True,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            parser=_folder, metavar="DIR", help="Sweep folder; default recordings/<name>-sweep-<axis>/."
-        ),
-    ] = None,
-    set_: SetOpt = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table.")] = False,
-) -> None:
-    """Run every variant of a sweep, then write sweep.csv, figures/*.png and report.md."""
-    from urvel import signals
-    from urvel.analysis.report import build
-    from urvel.analysis.study import RunData, Study
-    from urvel.analysis.table import csv_text
-    from urvel.atomic import write_text_atomic
-    from urvel.runs.runner import Outputs
-    from urvel.sweeps.variants import plan_sweep, run_sweep
-
-    plan = plan_sweep(axis, scenario or default_scenario(), values, set_)
-    for line in plan.warnings:  # a swept value that the schedule sets again
-        typer.echo(line, err=True)
-    out_dir = out or plan.default_out
-    axes = tuple(a.name for a in plan.axes)
-
-    def rows(done: list) -> None:  # sweep.csv as the batches finish; `build` rewrites it from the folders
-        runs = tuple(RunData(out_dir / v.label, v.label, dict(v.values), s, {}, None) for v, s in done)
-        write_text_atomic(out_dir / "sweep.csv", csv_text(Study(out_dir, axes, runs)))
-
-    with signals.deferred() as stop:
-        interrupted = run_sweep(
-            plan, out_dir, Outputs(mcap=record, rrd=record), jobs, not quiet, scheduler, resume, rows
-        )
-    if interrupted:
-        typer.echo(
-            "interrupted: the finished variants are kept; finish with the same command and --resume", err=True
-        )
-        raise typer.Exit(signals.exit_code(stop.signum))
-    build(out_dir, table=not quiet)
-    if not quiet:
-        typer.echo(f"written to {out_dir}/ (sweep.csv, report.md, figures/)")
-
-
-@app.command()
-@guarded
-def report(
-    folder: Annotated[Path, typer.Argument(metavar="FOLDER", help="A run or sweep folder.")],
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
-) -> None:
-    """Rebuild the table, sweep.csv, figures and report.md of a run or sweep folder, without re-running."""
-    from urvel.analysis.report import build
-
-    build(folder, table=not quiet)
+app.command()(sweep)
+app.command()(report)
