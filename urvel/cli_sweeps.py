@@ -74,23 +74,36 @@ def sweep(
     from urvel.analysis.study import RunData, Study
     from urvel.analysis.table import csv_text
     from urvel.atomic import write_text_atomic
+    from urvel.errors import RunError
+    from urvel.runs.folders import describe
     from urvel.runs.runner import Outputs
     from urvel.sweeps.variants import plan_sweep, run_sweep
 
     plan = plan_sweep(axis, scenario or default_scenario(), values, set_)
-    for line in plan.warnings:  # a swept value that the schedule sets again
-        typer.echo(line, err=True)
     out_dir = out or plan.default_out
     axes = tuple(a.name for a in plan.axes)
+    warned = False
+
+    def warn() -> None:  # a swept value that the schedule sets again; once the folder has been accepted,
+        nonlocal warned  # so that bad input (a refused --resume) stays one line
+        if not warned:
+            warned = True
+            for line in plan.warnings:
+                typer.echo(line, err=True)
 
     def rows(done: list) -> None:  # sweep.csv as the batches finish; `build` rewrites it from the folders
+        warn()
         runs = tuple(RunData(out_dir / v.label, v.label, dict(v.values), s, {}, None) for v, s in done)
-        write_text_atomic(out_dir / "sweep.csv", csv_text(Study(out_dir, axes, runs)))
+        try:
+            write_text_atomic(out_dir / "sweep.csv", csv_text(Study(out_dir, axes, runs)))
+        except OSError as exc:
+            raise RunError(f"{out_dir / 'sweep.csv'}: cannot write: {describe(exc)}") from None
 
     with signals.deferred() as stop:
         interrupted = run_sweep(
             plan, out_dir, Outputs(mcap=record, rrd=record), jobs, not quiet, scheduler, resume, rows
         )
+    warn()
     if interrupted:
         typer.echo(
             "interrupted: the finished variants are kept; finish with the same command and --resume", err=True

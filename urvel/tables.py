@@ -16,6 +16,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from urvel.control.monitoring import NEAR_SINGULAR_SIGMA, SINGULAR_SIGMA
 from urvel.plan import Plan
 from urvel.robots import REGISTRY, load_robot
 
@@ -145,11 +146,8 @@ def robots_table() -> None:
     console.print("any other arm: robot: {urdf: path, base_frame: base_link, tool_frame: tool0}")
 
 
-NEAR_SINGULAR_SIGMA = 0.02  # σ_min below this at a start or goal configuration earns a warning
-
-
 def _singular_word(sigma_min: float) -> str:
-    return "singular" if sigma_min < 1e-6 else "near-singular"
+    return "singular" if sigma_min < SINGULAR_SIGMA else "near-singular"
 
 
 def check_table(plan: Plan) -> None:

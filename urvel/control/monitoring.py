@@ -24,6 +24,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+# What σ_min says of a configuration, wherever urvel judges one (`urvel check`, the live page's warning).
+NEAR_SINGULAR_SIGMA = 0.02  # below this: near a singularity
+SINGULAR_SIGMA = 1e-6  # below this: singular
+
 
 class Monitoring(NamedTuple):
     """The quantities of n steps of B runs."""

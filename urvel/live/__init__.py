@@ -18,7 +18,8 @@ from urvel.live.session import LiveSession
 from urvel.plan import build_plan
 from urvel.runs.folders import claimed
 from urvel.runs.sinks import Outputs, Sinks
-from urvel.scenario import Scenario
+from urvel.scenario import Scenario, ScenarioError
+from urvel.scenario.fields import MAX_STEPS
 
 __all__ = ["LiveSession", "record", "session_for"]
 
@@ -29,8 +30,15 @@ def session_for(
     """A session of ``scenario`` without its schedule; ScenarioError for bad input, before anything runs."""
     start = scenario.model_copy(update={"schedule": []})
     plan = build_plan(start, file, base_dir)
-    max_steps = None if duration_s is None else round(duration_s / plan.dt_s)
-    return LiveSession(start, plan, speed, max_steps)
+    # A session is a scenario in the end, and a scenario has at most MAX_STEPS steps: it stops there.
+    max_steps = MAX_STEPS if duration_s is None else round(duration_s / plan.dt_s)
+    if not 1 <= max_steps <= MAX_STEPS:
+        raise ScenarioError(
+            "--duration",
+            "",
+            f"{duration_s:g} s is {max_steps} steps of {plan.dt_s:g} s: give 1 to {MAX_STEPS:.0e}",
+        )
+    return LiveSession(start, plan, speed, max_steps, file, base_dir)
 
 
 def record(
@@ -49,7 +57,7 @@ def record(
             if session.loop.steps_done == 0:
                 sinks.abort()
                 return None
-            plan = build_plan(session.scenario_reached(), "<live session>", Path("."))
+            plan = build_plan(session.scenario_reached(), session.file, session.base_dir)
             (summary,) = sinks.close([plan], [session.final(plan)], time.perf_counter() - start)
         except BaseException:
             sinks.abort()

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from urvel.errors import RunError, UrvelError
 from urvel.live.changes import ChangeRefused, speed_of
+from urvel.runs.folders import check_replaceable
 from urvel.runs.sinks import Outputs
 
 RERUN_PORT = 9876  # the viewer's own default: a viewer already listening there is reused
@@ -43,11 +44,9 @@ def check_duration(duration_s: float | None) -> None:
         raise LiveInputError(f"--duration: expected a positive number of seconds, got {duration_s:g}")
 
 
-def _with_viewer(outputs: Outputs) -> Outputs:
-    """``--rerun``: run.rrd is also streamed, chunk by chunk, to a Rerun viewer spawned for it."""
-    from dataclasses import replace
-
-    from urvel.recorders.rerun.viewer import HINT, needs_display, spawn_viewer
+def _check_viewer(outputs: Outputs) -> None:
+    """``--rerun`` needs run.rrd and a display for the viewer."""
+    from urvel.recorders.rerun.viewer import HINT, needs_display
 
     if not outputs.rrd:
         raise LiveInputError("--rerun: streams run.rrd to the viewer: leave out --no-rrd")
@@ -55,6 +54,14 @@ def _with_viewer(outputs: Outputs) -> Outputs:
         raise RunError(
             "--rerun: no display for the viewer; " + HINT.format(path="RUN/run.rrd") + " afterwards"
         )
+
+
+def _with_viewer(outputs: Outputs) -> Outputs:
+    """``--rerun``: run.rrd is also streamed, chunk by chunk, to a Rerun viewer spawned for it."""
+    from dataclasses import replace
+
+    from urvel.recorders.rerun.viewer import spawn_viewer
+
     return replace(outputs, rerun_viewer=spawn_viewer(RERUN_PORT))
 
 
@@ -85,13 +92,16 @@ def serve(
     except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
         raise blame_override(exc, sc.override_paths(overrides)) from None
     out_dir = out or Path("recordings") / f"{model.name}-live"
+    check_replaceable(out_dir)  # before anything is served (the lock is taken when the session starts)
     if rerun:
-        outputs = _with_viewer(outputs)
+        _check_viewer(outputs)
     try:
         dashboard = Dashboard(session, host, port)
     except OSError as exc:
         raise RunError(f"--port: {exc}") from None  # in use, or a host not of this machine
     try:
+        if rerun:
+            outputs = _with_viewer(outputs)
         print(f"dashboard: {dashboard.url}", flush=True)
         if open_browser:
             import webbrowser

@@ -10,6 +10,7 @@ controls' names in the scenario and the session: ``target``, ``lambda``, ``K_pos
 from __future__ import annotations
 
 import html
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -33,7 +34,10 @@ class Controls:
     def __init__(self, gui: viser.GuiApi, session: LiveSession):
         self.session = session
         plan, r = session.plan, session.readout
-        self._quiet = False  # set while the page itself sets a control back: not a change from a user
+        # Set while this thread sets a control itself (a refusal set back, a value followed): viser runs a
+        # control's callbacks in the thread that sets it, so a user's change, which arrives on another
+        # thread meanwhile, is never mistaken for ours.
+        self._local = threading.local()
         self._last: dict[str, Any] = {}  # the session's values at the last refresh (follow)
         kinds = ["singular" if s else "target" for s in plan.goal_is_singular]
         self.target = gui.add_dropdown(
@@ -58,7 +62,7 @@ class Controls:
 
         def wire(handle: Any, control: str, value: Callable[[Any], Any], back: Callable[[], Any]) -> None:
             def on_update(event: viser.GuiEvent) -> None:
-                if not self._quiet:
+                if not getattr(self._local, "quiet", False):
                     self.ask(control, value(handle.value), event.client, lambda: self._set(handle, back()))
 
             handle.on_update(on_update)
@@ -97,11 +101,11 @@ class Controls:
         )
 
     def _set(self, handle: Any, value: Any) -> None:
-        self._quiet = True
+        self._local.quiet = True
         try:
             handle.value = value
         finally:
-            self._quiet = False
+            self._local.quiet = False
 
     def follow(self, r: Readout) -> None:
         """Show what the session changed itself, or another page did: a control whose value in the session

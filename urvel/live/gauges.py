@@ -16,13 +16,13 @@ import pinocchio as pin
 import viser
 from viser import uplot
 
+from urvel.control.monitoring import NEAR_SINGULAR_SIGMA
 from urvel.live.readout import HISTORY_S, Readout
 from urvel.plan import Plan
 from urvel.recorders.rerun.layout import series_colors, w_orientation_bound
 
 PLOT_EVERY = 4  # the plots are redrawn every fourth refresh (5 Hz): they cost the most to send and draw
 SAMPLES = 256  # configurations sampled for the w_position gauge's range
-NEAR_SINGULAR_SIGMA = 0.02  # σ_min below this: the warning (as `urvel check` warns at a goal)
 _RED, _AMBER, _GREEN = "#d9480f", "#f08c00", "#2b8a3e"
 _TAB_BLUE, _TAB_ORANGE = (31, 119, 180), (255, 127, 14)  # the errors' lines (tab10, as the joints')
 

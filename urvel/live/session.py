@@ -16,6 +16,7 @@ import queue
 import time
 from collections import deque
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -52,9 +53,16 @@ class LiveSession:
     """
 
     def __init__(
-        self, scenario: Scenario, plan: Plan, speed: float | None = 1.0, max_steps: int | None = None
+        self,
+        scenario: Scenario,
+        plan: Plan,
+        speed: float | None = 1.0,
+        max_steps: int | None = None,
+        file: str = "<live session>",
+        base_dir: Path = Path("."),
     ):
         self.scenario, self.plan = scenario, plan
+        self.file, self.base_dir = file, base_dir  # where the scenario came from (a URDF beside it)
         self.loop = OnDemand(plan)
         self.max_steps = max_steps
         self.speed = speed

@@ -147,16 +147,19 @@ def plan_sweep(
 
 
 def overridden(base: Scenario, axes: list[Axis], file: str) -> list[str]:
-    """A warning for each swept setting that a schedule event sets again (λ, the weights)."""
+    """A warning for each swept setting that a schedule event sets again (λ, the weights, the velocity
+    limit)."""
     out = []
     for axis in axes:
-        field = {"lambda": "lambda", "weights": "weights"}.get(axis.path)
+        field = {"lambda": "lambda", "weights": "weights", "controller.velocity_limit": "velocity_limit"}.get(
+            axis.path
+        )
         if axis.path.startswith("controller.weights."):
             field = "weights"
         if field is None:
             continue
         for i, ev in enumerate(base.schedule):
-            if (ev.lambda_ if field == "lambda" else ev.weights) is not None:
+            if getattr(ev, "lambda_" if field == "lambda" else field) is not None:
                 when = (
                     "so the swept value is never used"
                     if ev.at == 0
