@@ -88,7 +88,7 @@ def test_page_is_served_and_readouts_refresh(live):
         return float(dashboard.readouts.status.content.split('data-readout="t_s">')[1].split(" s")[0])
 
     until(lambda: shown_s() > 1.0)
-    assert shown_s() <= session.readout.t_s
+    assert shown_s() <= session.readout.t_s + 0.005  # shown to 2 decimals, never ahead of the session
 
 
 def test_port_in_use_is_refused():

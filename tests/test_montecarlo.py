@@ -177,10 +177,8 @@ def test_a_swept_value_the_schedule_sets_again_is_warned_about(tmp_path):
         "  - {at: 0.0, target: t1}\n", "  - {at: 0.0, target: t1}\n  - {at: 0.2, lambda: 0.3}\n"
     )
     path.write_text(text)
-    blocked = tmp_path / "a-file"  # the sweep then stops at its folder (exit 1), after its warnings
-    blocked.write_text("")
-    r = invoke("sweep", "grid", str(path), "--no-record", "-q", "--out", str(blocked), cwd=tmp_path)
-    assert r.exit_code == 1, r.output
+    r = invoke("sweep", "grid", str(path), "--no-record", "-q", "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert r.exit_code == 0, r.output
     lines = [line for line in r.stderr.splitlines() if line.startswith("warning:")]
     assert lines == [f"warning: {path}: schedule.1.lambda: sets lambda at 0.2 s over the swept lambda: "
                      "the swept value holds only until then"]  # fmt: skip

@@ -1,4 +1,4 @@
-"""Rich tables for the terminal: a run's result, the robot registry (a scenario check: check_table.py).
+"""Rich tables for the terminal: a run's result, the robot registry and a scenario check (``check_table``).
 
 Column headers carry units in brackets (``position [m]``), which rich would read as markup and drop:
 ``table`` escapes them.

@@ -91,6 +91,11 @@ def serve(
         session = session_for(model, str(scenario_path), scenario_path.parent, factor, duration_s)
     except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
         raise blame_override(exc, sc.override_paths(overrides)) from None
+    if model.schedule:
+        print(
+            f"note: the scenario's schedule ({len(model.schedule)} events) is left out: the page is the schedule",
+            file=sys.stderr,
+        )
     out_dir = out or Path("recordings") / f"{model.name}-live"
     check_replaceable(out_dir)  # before anything is served (the lock is taken when the session starts)
     if rerun:
