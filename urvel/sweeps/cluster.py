@@ -35,10 +35,13 @@ def scheduler_address(option: str | None) -> str | None:
 
 
 def _ignore_terminal_signals() -> None:
-    """Run in each local worker process: its parent, urvel, decides when it stops."""
+    """Run in each local worker process: its parent, urvel, decides when it stops. The workers were
+    started with the stop signals held back (local_client); SIGTERM, which their nanny uses to stop
+    them, is let in again here."""
     for s in (signal.SIGINT, getattr(signal, "SIGHUP", None)):
         if s is not None:
             signal.signal(s, signal.SIG_IGN)
+    signals.unblock()
 
 
 def _local_worker_signals() -> Any:
