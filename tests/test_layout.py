@@ -25,7 +25,17 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("live", ("urvel.live",)),
     ("sweeps", ("urvel.sweeps",)),
     ("analysis", ("urvel.analysis",)),
-    ("commands", ("urvel.check", "urvel.tables", "urvel.cli", "urvel.cli_options", "urvel.cli_sweeps", "urvel.__main__")),
+    (
+        "commands",
+        (
+            "urvel.check",
+            "urvel.tables",
+            "urvel.cli",
+            "urvel.cli_options",
+            "urvel.cli_sweeps",
+            "urvel.__main__",
+        ),
+    ),
 ]
 
 
