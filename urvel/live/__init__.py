@@ -16,12 +16,12 @@ from pathlib import Path
 
 from urvel.live.session import LiveSession
 from urvel.plan import build_plan
-from urvel.runs.folders import claimed
+from urvel.runs.folders import RunFolder, claimed
 from urvel.runs.sinks import Outputs, Sinks
 from urvel.scenario import Scenario, ScenarioError
 from urvel.scenario.fields import MAX_STEPS
 
-__all__ = ["LiveSession", "record", "session_for"]
+__all__ = ["LiveSession", "record", "record_into", "session_for"]
 
 
 def session_for(
@@ -50,17 +50,24 @@ def record(
     """Run the session to its end, writing its folder; returns its summary (None: no step was run, and
     nothing is written)."""
     with claimed([out_dir]) as (run,):
-        sinks = Sinks([session.plan], [run], outputs, open_ended=True)
-        start = time.perf_counter()
-        try:
-            session.run(lambda chunk: sinks.write([chunk]), should_stop)
-            if session.loop.steps_done == 0:
-                sinks.abort()
-                return None
-            plan = build_plan(session.scenario_reached(), session.file, session.base_dir)
-            (summary,) = sinks.close([plan], [session.final(plan)], time.perf_counter() - start)
-        except BaseException:
+        return record_into(session, run, outputs, should_stop)
+
+
+def record_into(
+    session: LiveSession, run: RunFolder, outputs: Outputs, should_stop: Callable[[], bool] = lambda: False
+) -> dict | None:
+    """``record`` into a folder already claimed (locked before the page is served: urvel.live.command)."""
+    sinks = Sinks([session.plan], [run], outputs, open_ended=True)
+    start = time.perf_counter()
+    try:
+        session.run(lambda chunk: sinks.write([chunk]), should_stop)
+        if session.loop.steps_done == 0:
             sinks.abort()
-            raise
-        run.commit()
+            return None
+        plan = build_plan(session.scenario_reached(), session.file, session.base_dir)
+        (summary,) = sinks.close([plan], [session.final(plan)], time.perf_counter() - start)
+    except BaseException:
+        sinks.abort()
+        raise
+    run.commit()
     return summary

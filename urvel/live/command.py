@@ -14,7 +14,7 @@ from pathlib import Path
 
 from urvel.errors import RunError, UrvelError
 from urvel.live.changes import ChangeRefused, speed_of
-from urvel.runs.folders import check_replaceable
+from urvel.runs.folders import claimed
 from urvel.runs.sinks import Outputs
 
 RERUN_PORT = 9876  # the viewer's own default: a viewer already listening there is reused
@@ -80,7 +80,7 @@ def serve(
     """Run one live session from the page; its summary (None: no step was run) and its folder."""
     from urvel import scenario as sc
     from urvel import signals
-    from urvel.live import record, session_for
+    from urvel.live import record_into, session_for
     from urvel.live.page import Dashboard
     from urvel.scenario.badinput import blame_override
 
@@ -91,31 +91,32 @@ def serve(
         session = session_for(model, str(scenario_path), scenario_path.parent, factor, duration_s)
     except sc.ScenarioError as exc:  # a joint count, a frame: still blamed on --set if it set that key
         raise blame_override(exc, sc.override_paths(overrides)) from None
-    if model.schedule:
-        print(
-            f"note: the scenario's schedule ({len(model.schedule)} events) is left out: the page is the schedule",
-            file=sys.stderr,
-        )
     out_dir = out or Path("recordings") / f"{model.name}-live"
-    check_replaceable(out_dir)  # before anything is served (the lock is taken when the session starts)
     if rerun:
         _check_viewer(outputs)
-    try:
-        dashboard = Dashboard(session, host, port)
-    except OSError as exc:
-        raise RunError(f"--port: {exc}") from None  # in use, or a host not of this machine
-    try:
-        if rerun:
-            outputs = _with_viewer(outputs)
-        print(f"dashboard: {dashboard.url}", flush=True)
-        if open_browser:
-            import webbrowser
+    with claimed([out_dir]) as (run,):  # locked before anything is served: a second urvel is refused now
+        try:
+            dashboard = Dashboard(session, host, port)
+        except OSError as exc:
+            raise RunError(f"--port: {exc}") from None  # in use, or a host not of this machine
+        try:
+            if rerun:
+                outputs = _with_viewer(outputs)
+            print(f"dashboard: {dashboard.url}", flush=True)
+            if model.schedule:  # after the page is up, so that a failure before it stays one line
+                n = len(model.schedule)
+                print(
+                    f"note: the scenario's schedule ({n} events) is left out: the page is the schedule",
+                    file=sys.stderr,
+                )
+            if open_browser:
+                import webbrowser
 
-            webbrowser.open(dashboard.url)
-        with signals.deferred() as stop:
-            summary = record(session, out_dir, outputs, lambda: stop.hit)
-    finally:
-        dashboard.close()
+                webbrowser.open(dashboard.url)
+            with signals.deferred() as stop:
+                summary = record_into(session, run, outputs, lambda: stop.hit)
+        finally:
+            dashboard.close()
     if summary is None:
         print("no step was run: nothing written", file=sys.stderr)
     return summary, out_dir
