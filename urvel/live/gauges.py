@@ -12,14 +12,14 @@ import html
 import math
 
 import numpy as np
-import pinocchio as pin
 import viser
 from viser import uplot
 
-from urvel.control.monitoring import NEAR_SINGULAR_SIGMA
+from urvel.control.monitoring import NEAR_SINGULAR_SIGMA, monitor
 from urvel.live.readout import HISTORY_S, Readout
 from urvel.plan import Plan
 from urvel.recorders.rerun.layout import series_colors, w_orientation_bound
+from urvel.robots.kinematics import Kinematics, seeded_configurations
 
 PLOT_EVERY = 4  # the plots are redrawn every fourth refresh (5 Hz): they cost the most to send and draw
 SAMPLES = 256  # configurations sampled for the w_position gauge's range
@@ -28,15 +28,13 @@ _TAB_BLUE, _TAB_ORANGE = (31, 119, 180), (255, 127, 14)  # the errors' lines (ta
 
 
 def w_position_range(plan: Plan) -> float:
-    """1.05 × the largest √det(J_p J_pᵀ) [m³] over ``SAMPLES`` seeded configurations within the limits."""
-    model, robot = plan.robot.model, plan.robot
-    data = model.createData()
-    lower, upper = np.clip(plan.q_lower, -math.pi, math.pi), np.clip(plan.q_upper, -math.pi, math.pi)
-    rng = np.random.default_rng(0)
-    best = 0.0
-    for q in rng.uniform(lower, upper, size=(SAMPLES, plan.nv)):
-        Jp = pin.computeFrameJacobian(model, data, q, robot.tool_frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
-        best = max(best, math.sqrt(max(0.0, float(np.linalg.det(Jp @ Jp.T)))))
+    """1.05 × the largest w_position = √det(J_p J_pᵀ) [m³] over ``SAMPLES`` seeded configurations within
+    the limits, as the loop's monitoring computes it."""
+    kin = Kinematics(plan.robot)
+    J, X = np.empty((1, SAMPLES, 6, plan.nv)), np.empty(7)
+    for i, q in enumerate(seeded_configurations(plan.q_lower, plan.q_upper, SAMPLES)):
+        kin.update(q, J[0, i], X)
+    best = float(monitor(J, np.eye(6)[None].copy()).w_position.max())
     return float(f"{1.05 * best:.2g}") if best > 0 else 1.0
 
 

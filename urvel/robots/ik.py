@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from urvel.robots.kinematics import Kinematics
+from urvel.robots.kinematics import Kinematics, seeded_configurations
 
 ITERATIONS = 150
 DAMPING = 1e-6  # μ: keeps the step finite at a singular J_e, small enough not to slow convergence
@@ -46,9 +46,8 @@ class Limits:
 
 def starts(limits: Limits, given: list[np.ndarray], count: int = RANDOM_STARTS) -> list[np.ndarray]:
     """The given starts, then ``count`` fixed pseudo-random ones within the limits (clipped to ±π)."""
-    lower, upper = np.maximum(limits.lower, -np.pi), np.minimum(limits.upper, np.pi)
-    rng = np.random.default_rng(SEED)
-    return [np.asarray(q, dtype=float) for q in given] + list(rng.uniform(lower, upper, (count, len(lower))))
+    drawn = seeded_configurations(limits.lower, limits.upper, count, SEED)
+    return [np.asarray(q, dtype=float) for q in given] + list(drawn)
 
 
 def solve(kin: Kinematics, base_from_goal: np.ndarray, q_start: np.ndarray, limits: Limits) -> Solution:

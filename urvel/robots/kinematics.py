@@ -100,3 +100,10 @@ class Kinematics:
         J, xyzquat = np.empty((6, self.model.nv)), np.empty(7)
         self.update(np.asarray(q, dtype=float), J, xyzquat)
         return J
+
+
+def seeded_configurations(lower: np.ndarray, upper: np.ndarray, count: int, seed: int = 0) -> np.ndarray:
+    """(count, nv) configurations [rad] drawn uniformly within the limits, each clipped to ±π (a joint
+    without limits is drawn over one turn); the same seed gives the same draws."""
+    lo, hi = np.maximum(lower, -np.pi), np.minimum(upper, np.pi)
+    return np.random.default_rng(seed).uniform(lo, hi, (count, len(lo)))

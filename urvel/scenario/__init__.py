@@ -31,24 +31,23 @@ def validate(data: object, file: str) -> Scenario:
     """Validate a scenario mapping; raise ScenarioError naming the file and key path."""
     if not isinstance(data, dict):
         raise ScenarioError(file, "", "a scenario must be a YAML mapping")
-    bad = nonfinite(data)
-    if bad is not None:
-        raise ScenarioError(file, *bad)
-    try:
-        return Scenario.model_validate(data)
-    except ValidationError as exc:
-        raise ScenarioError(file, *first_error(exc, data)) from None
+    return _checked(Scenario, data, file)
 
 
 def validate_event(data: dict, source: str) -> Event:
     """Validate one schedule event (a live session's change) as a scenario's would be: ScenarioError."""
+    return _checked(Event, data, source)
+
+
+def _checked(model: Any, data: dict, file: str) -> Any:
+    """``model`` from ``data``: non-finite numbers, then pydantic's rules, each as one ScenarioError."""
     bad = nonfinite(data)
     if bad is not None:
-        raise ScenarioError(source, *bad)
+        raise ScenarioError(file, *bad)
     try:
-        return Event.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
-        raise ScenarioError(source, *first_error(exc, data)) from None
+        raise ScenarioError(file, *first_error(exc, data)) from None
 
 
 def read_yaml(path: Path) -> Any:
