@@ -35,12 +35,29 @@ class Controller:
 
     def step(self, J: np.ndarray, X: np.ndarray, record: np.ndarray) -> None:
         """Step k of every run. J (B, 6, nv) and X (B, 7) at q_k; record (B,) of params.record_dtype."""
+        self.step_row(J[-1], X[-1], J[None], X[None], record[None], 0)
+
+    def step_row(
+        self,
+        J_last: np.ndarray,
+        X_last: np.ndarray,
+        J_steps: np.ndarray,
+        X_steps: np.ndarray,
+        records: np.ndarray,
+        j: int,
+    ) -> None:
+        """``step`` for row j of a chunk's buffers, as the loop calls it (law.step gives the layout):
+        J_steps[j] and X_steps[j] hold every run but the last, whose J_last and X_last are stored here."""
         runs, adaptive, strategies = self.runs, self._adaptive, self._strategies
-        if adaptive is not None:
-            self._lam[adaptive] = adaptive_lam(J[adaptive], self._lam_max, self._sigma_threshold)
-        if strategies is not None:
-            strategies.before(J)
-        if _law_step(J, X, runs, record):
+        if adaptive is not None or strategies is not None:  # they read the whole row first
+            J_steps[j, -1], X_steps[j, -1] = J_last, X_last
+            J = J_steps[j]
+            if adaptive is not None:
+                self._lam[adaptive] = adaptive_lam(J[adaptive], self._lam_max, self._sigma_threshold)
+            if strategies is not None:
+                strategies.before(J)
+        if _law_step(J_last, X_last, J_steps, X_steps, runs, records, j):
+            J, record = J_steps[j], records[j]
             for b in np.flatnonzero(self._pending):
                 if strategies is not None and self._external[b]:
                     strategies.command(J, record, int(b))

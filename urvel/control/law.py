@@ -24,7 +24,10 @@ so a run gives the same bits alone as in any batch.
 
 What remains of the call's cost is numba checking each argument's type: about 0.25 µs per plain array,
 0.4 µs per structured array, 5 µs for a NamedTuple of seven arrays (measured on the 2-core VM). Hence
-``step``'s four arguments, two of them structured (control/params.py), where there were nine arrays.
+few arguments, two of them structured (control/params.py), where there were nine arrays. ``step`` also
+takes the chunk's whole buffers and the row j to fill, and the last run's Pinocchio arrays as they are:
+from Python, ``record[j]``, the two row views and the two stores into them cost 3 µs a step more than
+these three extra arguments (measured).
 """
 
 from __future__ import annotations
@@ -128,12 +131,17 @@ def _limit_and_integrate(run, sample):
 
 
 @njit(cache=True, nogil=True)
-def step(J, X, runs, record) -> int:
-    """One step of every run b; returns how many are pending (Controller.step resolves them).
+def step(J_last, X_last, J_steps, X_steps, runs, records, j) -> int:
+    """One step of every run b, row j of a chunk; returns how many are pending (Controller resolves them).
 
-    J (B, 6, nv), X (B, 7): Pinocchio's Jacobian and tool pose at q_k. runs (B,) of params.run_dtype:
-    q_k in, q_{k+1} out (a pending run keeps q_k). record (B,) of params.record_dtype: sample k.
+    J_steps (n, B, 6, nv), X_steps (n, B, 7): Pinocchio's Jacobian and tool pose at q_k, row j filled for
+    runs 0 … B−2; J_last (6, nv) and X_last (7,), those of run B−1, are copied in here. runs (B,) of
+    params.run_dtype: q_k in, q_{k+1} out (a pending run keeps q_k). records (n, B) of
+    params.record_dtype: sample k is written to row j.
     """
+    J_steps[j, -1] = J_last
+    X_steps[j, -1] = X_last
+    J, X, record = J_steps[j], X_steps[j], records[j]
     B = J.shape[0]
     A = np.empty((6, 6))
     y, z, e = np.empty(6), np.empty(6), np.empty(6)

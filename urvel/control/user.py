@@ -168,6 +168,11 @@ class UserController:
         self.runs, self.law = runs, law
         self.builtin = Controller(runs)
 
+    def step_row(self, J_last, X_last, J_steps, X_steps, records, j: int) -> None:
+        """Controller.step_row: row j of a chunk's buffers, the last run's arrays given apart."""
+        J_steps[j, -1], X_steps[j, -1] = J_last, X_last
+        self.step(J_steps[j], X_steps[j], records[j])
+
     def step(self, J: np.ndarray, X: np.ndarray, record: np.ndarray) -> None:
         """Step k of every run; LawFailed if the law fails for one (the runs before it have stepped)."""
         runs = self.runs

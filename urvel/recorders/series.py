@@ -26,7 +26,7 @@ value and its reduction):
 
 Scalars and labels: ``bucket_steps``, ``dt_s``, ``v_max_rad_s`` (nv,), ``goal_names`` (G,) str,
 ``tolerance_m``, ``tolerance_rad``. The file is an ordinary ``np.load``-able archive, written under a
-temp name and renamed when complete; the same run gives the same bytes. The arrays from ``q_rad`` on
+temp name and renamed when complete, uncompressed; the same run gives the same bytes. The arrays from ``q_rad`` on
 are newer than the others, which they leave as they were, bit for bit.
 """
 
@@ -222,8 +222,9 @@ class SeriesRecorder:
     def close(self, final: Final | None) -> None:
         tmp = temp_path(self.path)
         with tmp.open("wb") as f:  # a file object: np.savez would otherwise append ".npz" to the temp name
+            # Stored, not deflated: these curves shrink by 17 % only, and deflating took 40 ms a run.
             # numpy's stub lets **kwds fill allow_pickle: bool, so a dict of arrays "cannot" be passed
-            np.savez_compressed(f, **self.arrays())  # type: ignore[arg-type]
+            np.savez(f, **self.arrays())  # type: ignore[arg-type]
         commit(tmp, self.path)
 
     def abort(self) -> None:

@@ -1,11 +1,13 @@
-"""The files of runs being stepped: each run's recorders, fed chunk by chunk on a writer thread.
+"""The files of runs being stepped: each run's recorders, fed chunk by chunk.
 
-The writers take a chunk on a second thread while the loop steps the next one; at most one chunk is
-being written at a time, so memory stays flat and a write error surfaces a chunk later (as RunError,
-one line). summary.json and series.npz are written on that thread; run.mcap and run.rrd by a child
-process (urvel.recorders.process: their Python would otherwise take turns with the loop's on the GIL),
-to which the thread hands each chunk. ``close`` finishes every file of every run; after any failure
-``abort`` drops them all, and the run folder's temp sibling is removed (urvel.runs.folders).
+summary.json and series.npz fold each chunk in the loop's own thread, between two chunks: it costs
+their CPU only (about 2 µs a step). On a second thread it cost three times that, the loop and the
+writer taking turns on the GIL (measured, make bench). run.mcap and run.rrd are written by a child
+process (urvel.recorders.process), to which a thread hands each chunk while the loop steps the next:
+it waits on the pipe, not on the GIL. At most one chunk is in flight, so memory stays flat and a
+write error surfaces a chunk later (as RunError, one line). ``close`` finishes every file of every
+run; after any failure ``abort`` drops them all, and the run folder's temp sibling is removed
+(urvel.runs.folders).
 """
 
 from __future__ import annotations
@@ -66,16 +68,17 @@ class Sinks:
             raise
 
     def write(self, chunks: Sequence[Chunk]) -> None:
-        """Hand one chunk per run to the writer thread, once it has written the previous one."""
-        self._wait()
-        self._writing = self._writer.submit(self._write, chunks)
-
-    def _write(self, chunks: Sequence[Chunk]) -> None:
-        for run_sinks, chunk in zip(self.sinks, chunks, strict=True):
-            for sink in run_sinks:
-                sink.write(chunk)
+        """Fold one chunk per run into its summary and series; hand them to the child writer once it
+        has taken the previous ones."""
+        try:
+            for run_sinks, chunk in zip(self.sinks, chunks, strict=True):
+                for sink in run_sinks:
+                    sink.write(chunk)
+        except OSError as exc:  # a live session's series spool
+            raise RunError(f"{self.runs[0].shown}: write failed: {describe(exc)}") from None
         if self.child is not None:
-            self._call("write", list(chunks))
+            self._wait()
+            self._writing = self._writer.submit(self._call, "write", list(chunks))
 
     def _open(self, plans: Sequence[Plan], request: tuple) -> None:
         """The child opens the files; its reply is each plan's scenario.yaml text, which it made for

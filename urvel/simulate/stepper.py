@@ -1,7 +1,7 @@
 """B runs of one robot model, stepped together for a chunk of steps: what the loop itself produces.
 
 Each step: the schedule's switches due at this step, one Pinocchio call per run for J and the tool pose
-at q_k, then one call of the controller (control.Controller.step) for the law of the whole batch. A run
+at q_k, then one call of the controller (control.Controller.step_row) for the law of the whole batch. A run
 alone is a batch of one, so it gives the same bits alone as inside any batch.
 """
 
@@ -88,19 +88,19 @@ class Stepper:
         # Step-major buffers: each step fills one contiguous (B, ...) block.
         J_all, X_all = np.empty((n, B, 6, nv)), np.empty((n, B, 7))
         record = np.empty((n, B), control.record_dtype(nv))
-        switches, step = self.switches, self.controller.step
-        pinocchio = list(
-            enumerate(zip(self.updates, self.runs["q"], strict=True))
-        )  # q_i: a view, updated in place
+        switches, step = self.switches, self.controller.step_row
+        q = self.runs["q"]  # q[i]: a view, updated in place by the law
+        stored = list(enumerate(zip(self.updates[:-1], q[:-1], strict=True)))
+        update_last, q_last = self.updates[-1], q[-1]
         for j in range(n):
             if k0 + j in switches:
                 for i, sw in switches[k0 + j]:
                     self._switch(i, sw)
-            Jv, Xv = J_all[j], X_all[j]
-            for i, (update, q_i) in pinocchio:
-                Jv[i], Xv[i] = update(q_i)
+            for i, (update, q_i) in stored:
+                J_all[j, i], X_all[j, i] = update(q_i)
+            J_last, X_last = update_last(q_last)  # the law stores the last run's (control/law.py: step)
             try:
-                step(Jv, Xv, record[j])
+                step(J_last, X_last, J_all, X_all, record, j)
             except LawFailed as exc:  # only a user law fails: the chunk ends before this step
                 exc.step, self.failure = k0 + j, exc
                 J_all, X_all, record = J_all[:j], X_all[:j], record[:j]
