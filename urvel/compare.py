@@ -22,7 +22,7 @@ import numpy as np
 
 from urvel.control import orientation_error
 from urvel.control.fallback import resolve
-from urvel.control.law import _weigh
+from urvel.control.law import weighted_error
 from urvel.control.user import LawFailed, State, UserLaw
 from urvel.errors import RunError
 from urvel.plan import Plan
@@ -119,9 +119,7 @@ def builtin_blocks(s: State) -> dict[str, tuple[tuple, np.ndarray]]:
     X = np.concatenate([s.position, s.quaternion[1:], s.quaternion[:1]])  # Pinocchio's x y z qx qy qz qw
     e_position = s.goal_position - s.position
     e_orientation = orientation_error(s.goal_quaternion, X)
-    e = np.empty(6)
-    _weigh(s.K_position, e_position, e, 0)
-    _weigh(s.K_orientation, e_orientation, e, 3)
+    e = weighted_error(s.K_position, e_position, s.K_orientation, e_orientation)
     dls = np.column_stack([resolve(s.J, unit, s.lam, math.inf)[0] for unit in np.eye(6)])
     return {
         "orientation_error": ((s.goal_quaternion, s.quaternion), e_orientation),

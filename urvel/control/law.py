@@ -77,6 +77,15 @@ def _weigh(K, v, e, i0):
 
 
 @njit(cache=True)
+def weighted_error(K_position, e_pos, K_orientation, e_ori):
+    """e (6,) = [K_position e_pos; K_orientation e_ori], summed in the order ``step`` sums them."""
+    e = np.empty(6)
+    _weigh(K_position, e_pos, e, 0)
+    _weigh(K_orientation, e_ori, e, 3)
+    return e
+
+
+@njit(cache=True)
 def _cholesky_solve(A, e, y) -> bool:
     """Solve A y = e in place of A (its lower triangle becomes L); False if A is not positive definite."""
     n = A.shape[0]
