@@ -96,8 +96,10 @@ class Stepper:
             if k0 + j in switches:
                 for i, sw in switches[k0 + j]:
                     self._switch(i, sw)
-            for i, (update, q_i) in stored:
-                J_all[j, i], X_all[j, i] = update(q_i)
+            if stored:
+                Jv, Xv = J_all[j], X_all[j]  # row views: a store through them costs less than J_all[j, i]
+                for i, (update, q_i) in stored:
+                    Jv[i], Xv[i] = update(q_i)
             J_last, X_last = update_last(q_last)  # the law stores the last run's (control/law.py: step)
             try:
                 step(J_last, X_last, J_all, X_all, record, j)
