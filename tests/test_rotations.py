@@ -94,6 +94,35 @@ def test_product_and_rotation_are_the_matrix_ones():
     np.testing.assert_allclose(quat_rotate(a, v), np.einsum("nij,nj->ni", Ra, v), atol=1e-12)
 
 
+def _signed_zeros(shape: tuple[int, ...]) -> np.ndarray:
+    """Normal numbers, a fifth of them +0.0 and a fifth −0.0 (where a changed order of operations shows)."""
+    x = rng.normal(size=shape) * 10.0 ** rng.integers(-6, 6, shape)
+    x[rng.random(shape) < 0.2] = 0.0
+    x[rng.random(shape) < 0.2] = -0.0
+    return x
+
+
+@pytest.mark.parametrize(
+    "shapes", [((4,), (4,)), ((300, 4), (300, 4)), ((6, 1, 4), (6, 200, 4)), ((4,), (9, 4))]
+)
+def test_product_has_the_bits_of_the_textbook_form(shapes):
+    """quat_multiply gives, to the bit (signed zeros included), w = a_w b_w − Σ a_v b_v and
+    v = a_w b_v + b_w a_v + a_v × b_v as np.sum and np.cross compute them: /tf's bytes do not change."""
+    a, b = _signed_zeros(shapes[0]), _signed_zeros(shapes[1])
+    aw, av, bw, bv = a[..., :1], a[..., 1:], b[..., :1], b[..., 1:]
+    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
+    textbook = np.concatenate([w, aw * bv + bw * av + np.cross(av, bv)], axis=-1)
+    assert quat_multiply(a, b).tobytes() == textbook.tobytes()
+
+
+def test_axis_angle_quaternion_has_the_bits_of_the_textbook_form():
+    """quat_wxyz_from_axis_angle is [cos(θ/2), axis·sin(θ/2)] to the bit, broadcast over leading axes."""
+    axis, angle = _signed_zeros((6, 1, 3)), _signed_zeros((6, 300))
+    half = 0.5 * angle
+    textbook = np.concatenate([np.cos(half)[..., None], axis * np.sin(half)[..., None]], axis=-1)
+    assert quat_wxyz_from_axis_angle(axis, angle).tobytes() == textbook.tobytes()
+
+
 @pytest.mark.parametrize("axis", ["x", "y", "z"])
 def test_axis_angle_forms_agree(axis):
     """An elementary rotation, the axis-angle matrix and the axis-angle quaternion are one rotation; log3 inverts them."""

@@ -92,12 +92,22 @@ def positive_w(quat_wxyz: np.ndarray) -> np.ndarray:
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The Hamilton product a ⊗ b (the rotation b, then a: parent_from_child = a ⊗ b for a = parent_from_mid,
-    b = mid_from_child), broadcast over leading axes."""
-    aw, av = a[..., :1], a[..., 1:]
-    bw, bv = b[..., :1], b[..., 1:]
-    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
-    vec = aw * bv + bw * av + np.cross(av, bv)
-    return np.concatenate([w, vec], axis=-1)
+    b = mid_from_child), broadcast over leading axes.
+
+    w = a_w b_w − a_v·b_v and v = a_w b_v + b_w a_v + a_v × b_v, one component array at a time: the
+    operations, in the order, of ``np.sum`` (from 0.0, left to right) and ``np.cross`` (a₁b₂ − a₂b₁, …),
+    so the bits of that textbook form (tests/test_rotations.py), at a tenth of its time (numpy's loops
+    over a length-3 last axis are slow).
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    aw, ax, ay, az = (a[..., i] for i in range(4))
+    bw, bx, by, bz = (b[..., i] for i in range(4))
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = aw * bw - (((0.0 + ax * bx) + ay * by) + az * bz)
+    out[..., 1] = (aw * bx + bw * ax) + (ay * bz - az * by)
+    out[..., 2] = (aw * by + bw * ay) + (az * bx - ax * bz)
+    out[..., 3] = (aw * bz + bw * az) + (ax * by - ay * bx)
+    return out
 
 
 def quat_rotate(quat_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -114,7 +124,9 @@ def quat_wxyz_from_axis_angle(axis: np.ndarray, angle_rad: np.ndarray) -> np.nda
     shape = np.broadcast_shapes(axis.shape[:-1], half.shape)
     out = np.empty(shape + (4,))
     out[..., 0] = np.cos(half)
-    out[..., 1:] = axis * np.sin(half)[..., None]
+    sin = np.sin(half)
+    for i in range(3):  # a component at a time: numpy is slow over a length-3 last axis
+        out[..., i + 1] = axis[..., i] * sin
     return out
 
 

@@ -1,13 +1,14 @@
 """The child writer (``python -m urvel.recorders.child IN_FD OUT_FD``): run.mcap and run.rrd of a batch.
 
 Requests (urvel.recorders.process): ``("open", plans, folders, mcap, rrd, viewer_url)``, then
-``("write", chunks)`` per chunk, then ``("close", plans, finals)`` or ``("abort",)``; then the next
-batch's ``open``. Stop signals are the parent's to handle (it finishes the files through ``close``), so
-they are ignored here; end-of-file on IN_FD (the parent is gone) drops any unfinished file and exits.
+``("write", chunks)`` per chunk (answered only if it fails), then ``("close", plans, finals)`` or
+``("abort",)``; then the next batch's ``open``. Stop signals are the parent's to handle (it finishes
+the files through ``close``), so they are ignored here; end-of-file on IN_FD (the parent is gone) drops any unfinished file and exits.
 """
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -83,18 +84,29 @@ def main(fd_in: int, fd_out: int) -> None:
     import urvel.recorders.mcap  # noqa: F401
     import urvel.recorders.rerun  # noqa: F401
 
+    # The ~75 000 objects of those imports live as long as the process: frozen, the collector's passes
+    # (a few per chunk) no longer walk them, which took a tenth of the writers' time (perf, make bench).
+    gc.freeze()
+
     batch = Batch()
+    failed = False  # a write failed: the parent has its error and ends this child
     while True:
         try:
             kind, *args = recv(fd_in)
         except EOFError:
             batch.abort()
             return
+        if kind == "write" and failed:
+            continue
+        failed = False
         reply: tuple[BaseException | None, object]
         try:
             reply = (None, getattr(batch, kind)(*args))
         except BaseException as exc:  # noqa: BLE001 - every error goes back to the parent
-            reply = (_portable(exc), None)
+            reply, failed = (_portable(exc), None), kind == "write"
+        else:
+            if kind == "write":
+                continue  # a write that succeeded is not answered (urvel.recorders.process)
         try:
             send(fd_out, reply)
         except OSError:  # the parent is gone

@@ -6,9 +6,9 @@ a plain ``python -m urvel.recorders.child`` (no fork: it inherits none of the lo
 early (``prestart``, at the CLI's launch) so that its imports (rerun: ~0.8 s) overlap the plan build,
 and kept for the next batch of the same process.
 
-Protocol, over two pipes: frames of an 8-byte length and a pickle. Each request gets one reply,
-``(error, value)``; ``error`` is the child's OSError (errno and text kept) or a RuntimeError naming
-any other exception. A child that dies (killed, crashed) closes its pipe: the parent reads end-of-file
+Protocol, over two pipes: frames of an 8-byte length and a pickle. Each request but ``write`` gets one
+reply, ``(error, value)``; a ``write`` gets one only if it failed (and the child then writes no more).
+``error`` is the child's OSError (errno and text kept) or a RuntimeError naming any other exception. A child that dies (killed, crashed) closes its pipe: the parent reads end-of-file
 and raises ``WriterDied``, never waits for good.
 """
 
@@ -70,13 +70,27 @@ class WriterProcess:
         self.healthy = True
 
     def call(self, *request: object, timeout_s: float | None = None) -> Any:
-        """Send ``request``; return the child's value, or raise its error (OSError, RuntimeError)."""
+        """Send ``request``; return the child's value, or raise its error (OSError, RuntimeError).
+
+        A ``write`` is not answered: this returns once it is sent, and the error of a write that failed
+        is raised by a later call. So the child works through a chunk while the loop steps the next
+        ones, its uneven work (the .rrd's batches) absorbed by the pipe; the loop waits only when the
+        pipe is full.
+        """
         try:
+            if request[0] == "write":
+                if select.select([self._from_child], [], [], 0)[0]:  # a write failed (or the child died)
+                    self._raise(*recv(self._from_child))
+                send(self._to_child, request)
+                return None
             send(self._to_child, request)
             error, value = recv(self._from_child, timeout_s)
         except (BrokenPipeError, EOFError, TimeoutError):
             self.healthy = False
             raise WriterDied(self._how_it_ended()) from None
+        return self._raise(error, value)
+
+    def _raise(self, error: BaseException | None, value: Any) -> Any:
         if error is not None:
             self.healthy = False  # the child's files are in an unknown state: a new child next time
             raise error

@@ -73,18 +73,23 @@ class Chain:
         """
         q = np.atleast_2d(np.asarray(q, dtype=float))
         c = self._constants
-        values = q[:, c.q_index]  # (n, J)
-        axis, prismatic = c.axis, c.prismatic
+        # Computed joint-major, (J, n): each constant of a joint then meets a long row of its q's (numpy
+        # is slow over short broadcast rows); the same operations on the same numbers, so the same bits.
+        values = np.ascontiguousarray(q.T[c.q_index])  # (J, n)
+        axis, prismatic = c.axis[:, None], c.prismatic[:, None]
         turn = quat_wxyz_from_axis_angle(axis, np.where(prismatic, 0.0, values))  # M_j(q)'s rotation
-        quat = quat_multiply(c.origin_quat, turn)
-        if c.child_at_origin and not prismatic.any():  # every UR arm: the translation is the origin's
-            return np.broadcast_to(c.origin_xyz, turn.shape[:-1] + (3,)).copy(), quat
-        joint_from_child = quat_rotate(turn, np.broadcast_to(c.child_xyz, turn.shape[:-1] + (3,)))
+        quat = quat_multiply(c.origin_quat[:, None], turn)
+        if c.child_at_origin and not c.prismatic.any():  # every UR arm: the translation is the origin's
+            xyz = np.broadcast_to(c.origin_xyz[:, None], turn.shape[:-1] + (3,)).copy()
+            return xyz.swapaxes(0, 1), quat.swapaxes(0, 1)
+        joint_from_child = quat_rotate(turn, np.broadcast_to(c.child_xyz[:, None], turn.shape[:-1] + (3,)))
         joint_from_child = joint_from_child + axis * np.where(prismatic, values, 0.0)[..., None]
-        xyz = c.origin_xyz + quat_rotate(np.broadcast_to(c.origin_quat, turn.shape), joint_from_child)
+        xyz = c.origin_xyz[:, None] + quat_rotate(
+            np.broadcast_to(c.origin_quat[:, None], turn.shape), joint_from_child
+        )
         if not c.child_at_origin:
-            quat = quat_multiply(quat, c.child_quat)
-        return xyz, quat
+            quat = quat_multiply(quat, c.child_quat[:, None])
+        return xyz.swapaxes(0, 1), quat.swapaxes(0, 1)
 
     @cached_property
     def _constants(self) -> SimpleNamespace:

@@ -19,7 +19,6 @@ from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
     Channel,
-    Chunk,
     ChunkIndex,
     DataEnd,
     Footer,
@@ -36,6 +35,9 @@ from mcap.writer import MCAP0_MAGIC
 MESSAGE_PREFIX = struct.Struct("<BQHIQQ")
 MESSAGE_SEQUENCE_OFFSET = 11  # where sequence, log time and publish time (20 bytes) start in a record
 _MESSAGE_INDEX_PREFIX = struct.Struct("<BQHI")  # opcode, record length, channel id, entries length
+# A Chunk record's fields before its compression string: start and end time, uncompressed size and CRC,
+# then the string's length.
+_CHUNK_PREFIX = struct.Struct("<QQQII")
 
 
 def message_record(channel_id: int, payload: bytes, t_ns: int = 0, sequence: int = 0) -> bytes:
@@ -108,15 +110,12 @@ class McapFile:
         end = max(int(times.max()) for times, _ in index.values() if len(times))
         data = memoryview(records).cast("B")
         compressed = self._zstd.compress(data)
-        chunk = Chunk(
-            compression="zstd",
-            data=compressed,
-            message_start_time=start,
-            message_end_time=end,
-            uncompressed_crc=0,  # "not computed", as the MCAP spec allows: 1.3 µs a step less
-            uncompressed_size=len(data),
-        )
-        chunk_offset, chunk_length = self._write_records(chunk)
+        # The Chunk record as mcap.records.Chunk writes it, its compressed bytes written as they are (not
+        # copied through mcap's RecordBuilder); uncompressed_crc 0 is "not computed", as the spec allows.
+        head = _CHUNK_PREFIX.pack(start, end, len(data), 0, 4) + b"zstd" + struct.pack("<Q", len(compressed))
+        chunk_offset, chunk_length = self.stream.tell(), 9 + len(head) + len(compressed)
+        self.stream.write(struct.pack("<BQ", Opcode.CHUNK, chunk_length - 9) + head)
+        self.stream.write(compressed)
 
         index_offsets, index_parts, pos = {}, [], chunk_offset + chunk_length
         for channel_id, (times, offsets) in index.items():

@@ -4,8 +4,9 @@ topics are in ``topics.py`` and docs/outputs.md).
 Speed is the design constraint: mcap_ros2's encoder costs 20–60 µs per message in Python, and a step
 has nine messages. Every per-step message has a fixed size (the joint names, frame names and array
 lengths never change within a run), so each is encoded once as a template with named slots. A chunk of n
-steps is then an (n, bytes per step) uint8 array: the step template tiled n times, each slot written as
-one numpy column assignment. Everything here is derived from ``topics.TOPICS``.
+steps is then n rows of one reused (steps, bytes per step) uint8 buffer holding the template
+(``steps.StepBuffer``), each slot written as one typed strided assignment. Everything here is derived
+from ``topics.TOPICS``.
 """
 
 from __future__ import annotations
@@ -21,11 +22,9 @@ from urvel.plan import Plan
 from urvel.recorders.mcap.cdr import CdrWriter
 from urvel.recorders.mcap.container import MESSAGE_PREFIX, MESSAGE_SEQUENCE_OFFSET, McapFile, message_record
 from urvel.recorders.mcap.msgdefs import MSGDEFS, QOS_LATCHED
+from urvel.recorders.mcap.steps import RECORD_BYTES, RECORD_FIELDS, STAMP_FIELDS, StepBuffer
 from urvel.recorders.mcap.topics import TOPICS, Scene, Topic
 from urvel.streams import Chunk, Final, rows
-
-_RECORD = np.dtype([("seq", "<u4"), ("log", "<u8"), ("pub", "<u8")])  # a Message record's variable part
-_STAMP = np.dtype([("sec", "<i4"), ("nanosec", "<u4")])  # builtin_interfaces/Time
 
 
 @dataclass(frozen=True)
@@ -37,6 +36,15 @@ class _Message:
     record_offset: int  # in the step
     slots: dict[str, list[int]]  # name → offsets in the step
     widths: dict[str, int]  # name → bytes
+
+
+@dataclass
+class _Views:
+    """Where n steps' values go: each message's record fields, every stamp, each message's doubles."""
+
+    records: list[dict[str, np.ndarray]]
+    stamps: list[dict[str, np.ndarray]]
+    doubles: list[tuple[_Message, list[tuple[str, list[np.ndarray]]]]]
 
 
 class McapRecorder:
@@ -54,6 +62,8 @@ class McapRecorder:
         self._tmp = temp_path(self.path)
         self._stream = open(self._tmp, "wb")  # closed in close() or abort()
         self._steps = 0
+        self._buffer: StepBuffer | None = None  # made at the first write (chunk_bytes may change before)
+        self._view_cache: dict[int, _Views] = {}
         try:
             self._scene = Scene.of(plan)
             self._file = McapFile(self._stream, "ros2", f"urvel/{urvel.__version__}")
@@ -97,7 +107,7 @@ class McapRecorder:
             body = pos + MESSAGE_PREFIX.size
             slots = {name: [body + o for o in offsets] for name, offsets in w.slots.items()}
             slots["record"] = [pos + MESSAGE_SEQUENCE_OFFSET]
-            widths = {**w.widths, "record": _RECORD.itemsize}
+            widths = {**w.widths, "record": RECORD_BYTES}
             messages.append(_Message(topic, channel, pos, slots, widths))
             template += record
             pos += len(record)
@@ -114,37 +124,48 @@ class McapRecorder:
             self._write_steps(rows(chunk, a, min(n, a + per_chunk)))
         self._steps += n
 
+    def _views(self, n: int) -> _Views:
+        """The typed views of n steps' slots (kept: every chunk but the last has the same n)."""
+        if self._buffer is None or len(self._buffer.buf) < n:
+            self._buffer, self._view_cache = StepBuffer(self._template, n), {}
+        if n not in self._view_cache:
+            b, views = self._buffer, _Views([], [], [])
+            for m in self._messages:
+                views.records.append(b.fields(m.slots["record"][0], RECORD_FIELDS, n))
+                views.stamps.extend(b.fields(o, STAMP_FIELDS, n) for o in m.slots.get("stamp", ()))
+                doubles = [
+                    (name, [b.doubles(o, m.widths[name], n) for o in offsets])
+                    for name, offsets in m.slots.items()
+                    if name not in ("record", "stamp")
+                ]
+                views.doubles.append((m, doubles))
+            self._view_cache = {**dict(list(self._view_cache.items())[-2:]), n: views}
+        return self._view_cache[n]
+
     def _write_steps(self, c: Chunk) -> None:
         n, L = len(c), len(self._template)
-        t = np.ascontiguousarray(c.t_ns, dtype=np.int64)
-        record = np.empty(n, dtype=_RECORD)
-        record["seq"], record["log"], record["pub"] = c.step, t, t
-        stamp = np.empty(n, dtype=_STAMP)
-        stamp["sec"], stamp["nanosec"] = np.divmod(t, 1_000_000_000)
-        shared = {
-            "record": record.view(np.uint8).reshape(n, -1),
-            "stamp": stamp.view(np.uint8).reshape(n, -1),
-        }
-
-        buf = np.empty((n, L), dtype=np.uint8)
-        buf[:] = self._template
-        for m in self._messages:
+        views = self._views(n)
+        t = np.asarray(c.t_ns, dtype=np.int64)
+        for record in views.records:
+            record["seq"][:], record["log"][:], record["pub"][:] = c.step, t, t
+        sec, nanosec = np.divmod(t, 1_000_000_000)
+        for stamp in views.stamps:
+            stamp["sec"][:], stamp["nanosec"][:] = sec, nanosec
+        for m, doubles in views.doubles:
             assert m.topic.fill is not None  # only per-step topics have a template
             values = m.topic.fill(self._scene, c)
-            for name, offsets in m.slots.items():
-                data = shared.get(name)
-                if data is None:
-                    data = np.ascontiguousarray(values[name], dtype="<f8").reshape(n, -1).view(np.uint8)
-                if data.shape[1] != m.widths[name]:
+            for name, targets in doubles:
+                data = np.asarray(values[name], dtype=np.float64).reshape(n, -1)
+                if data.shape[1] * 8 != m.widths[name]:
                     raise ValueError(
-                        f"{m.topic.name}: slot {name!r} is {m.widths[name]} bytes, its fill gives {data.shape[1]}"
+                        f"{m.topic.name}: slot {name!r} is {m.widths[name]} bytes, its fill gives {data.shape[1] * 8}"
                     )
-                for o in offsets:
-                    buf[:, o : o + data.shape[1]] = data
+                for target in targets:
+                    target[...] = data
 
-        rows = np.arange(n, dtype=np.uint64) * np.uint64(L)
-        index = {m.channel_id: (t, rows + np.uint64(m.record_offset)) for m in self._messages}
-        self._file.add_chunk(buf, index)
+        steps = np.arange(n, dtype=np.uint64) * np.uint64(L)
+        index = {m.channel_id: (t, steps + np.uint64(m.record_offset)) for m in self._messages}
+        self._file.add_chunk(self._buffer.records(n), index)  # type: ignore[union-attr]
 
     def close(self, final: Final | None) -> None:
         """Finish the file (also for an interrupted run, ``final`` None) and move it to its final name."""

@@ -29,7 +29,7 @@ from urvel.rotations import quat_wxyz_from_matrices, xyzw_from_wxyz
 from urvel.streams import Chunk, Final, concat
 
 ELLIPSOID_SCALE_M = 0.15  # ellipsoid half-size per singular value of J_p [m per (m/s)/(rad/s)]
-SEND_STEPS = 5000  # samples per send_columns batch (see RerunRecorder.write)
+SEND_STEPS = 10000  # samples per send_columns batch (see RerunRecorder.write)
 ELLIPSOID_PERIOD_S = 0.02  # the ellipsoid is drawn at 50 Hz of sim time (its eigh costs ~2 µs a sample)
 TRANSFORM_PERIOD_S = (
     0.01  # the robot, the tool and the error arrow at 100 Hz of sim time (a step, if dt is longer)
