@@ -28,6 +28,7 @@ from urvel.recorders.mcap.msgdefs import QOS_LATCHED
 from urvel.recorders.mcap.topics import TOPICS, Topic
 from urvel.scenario import validate
 from urvel.simulate import Simulator, run_arrays
+from urvel.streams import rows
 
 HUMBLE = get_typestore(Stores.ROS2_HUMBLE)
 
@@ -366,6 +367,38 @@ def test_interrupted_run_gives_a_finished_file(tmp_path):
         assert reader.get_summary().statistics.message_count == 2 + 9 * 40
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     assert meta["urvel"]["complete"] == "false" and meta["urvel"]["steps"] == "40"
+
+
+def _messages(path: Path) -> list[tuple[int, int, int, int, bytes]]:
+    with open(path, "rb") as f:
+        return [
+            (m.channel_id, m.sequence, m.log_time, m.publish_time, m.data)
+            for _, _, m in make_reader(f).iter_messages(log_time_order=True)
+        ]
+
+
+def test_messages_do_not_depend_on_how_the_run_is_chunked(tmp_path):
+    """The same run written in simulation chunks of 150, of 7 and of mixed sizes (each cut further into
+    MCAP chunks of 5 steps in one case) holds the same messages, byte for byte: the reused step buffer
+    keeps nothing of an earlier chunk."""
+    plan = _plan()
+    (run,), _ = run_arrays([plan])
+    written = []
+    for name, cuts, chunk_bytes in (("whole", [150], None), ("sevens", [7] * 21 + [3], None),
+                                    ("mixed", [64, 1, 30, 55], 5 * 1607)):  # fmt: skip
+        path = tmp_path / f"{name}.mcap"
+        recorder = McapRecorder(plan, path)
+        if chunk_bytes is not None:
+            recorder.chunk_bytes = chunk_bytes
+        a = 0
+        for n in cuts:
+            recorder.write(rows(run, a, a + n))
+            a += n
+        assert a == STEPS
+        recorder.close(None)
+        written.append(_messages(path))
+    assert len(written[0]) == 2 + 9 * STEPS
+    assert written[1] == written[0] and written[2] == written[0]
 
 
 def test_abort_leaves_nothing(tmp_path):

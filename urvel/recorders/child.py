@@ -15,7 +15,7 @@ import sys
 from contextlib import suppress
 from pathlib import Path
 
-from urvel.recorders.process import recv, send
+from urvel.recorders.frames import recv, send
 
 
 def file_recorders(plan, out_dir: Path, mcap: bool, rrd: bool, viewer_url: str | None) -> list:

@@ -6,7 +6,7 @@ a plain ``python -m urvel.recorders.child`` (no fork: it inherits none of the lo
 early (``prestart``, at the CLI's launch) so that its imports (rerun: ~0.8 s) overlap the plan build,
 and kept for the next batch of the same process.
 
-Protocol, over two pipes: frames of an 8-byte length and a pickle. Each request but ``write`` gets one
+Protocol, over two pipes: frames of a pickle and its arrays (urvel.recorders.frames). Each request but ``write`` gets one
 reply, ``(error, value)``; a ``write`` gets one only if it failed (and the child then writes no more).
 ``error`` is the child's OSError (errno and text kept) or a RuntimeError naming any other exception. A child that dies (killed, crashed) closes its pipe: the parent reads end-of-file
 and raises ``WriterDied``, never waits for good.
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import atexit
 import os
-import pickle
 import select
 import signal
 import subprocess
@@ -26,9 +25,10 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from urvel.recorders.frames import recv, send
+
 _F_SETPIPE_SZ = 1031  # Linux: a 1 MiB pipe, so that a chunk's frame rarely waits for the child to read
 _PIPE_BYTES = 1 << 20
-_HEADER = 8
 _ABORT_TIMEOUT_S = 30.0  # an abort waits this long for the child to drop its files, then kills it
 
 
@@ -125,31 +125,6 @@ class WriterProcess:
             self.proc.kill()
             self.proc.wait()
         self._stderr.close()
-
-
-def send(fd: int, message: object) -> None:
-    data = pickle.dumps(message, protocol=5)
-    view = memoryview(len(data).to_bytes(_HEADER, "little") + data)
-    while view:
-        view = view[os.write(fd, view) :]
-
-
-def recv(fd: int, timeout_s: float | None = None) -> Any:
-    n = int.from_bytes(_read_exact(fd, _HEADER, timeout_s), "little")
-    return pickle.loads(_read_exact(fd, n, timeout_s))
-
-
-def _read_exact(fd: int, n: int, timeout_s: float | None) -> bytearray:
-    buf = bytearray(n)
-    view, got = memoryview(buf), 0
-    while got < n:
-        if timeout_s is not None and not select.select([fd], [], [], timeout_s)[0]:
-            raise TimeoutError
-        k = os.readv(fd, [view[got:]])
-        if k == 0:
-            raise EOFError
-        got += k
-    return buf
 
 
 _idle: list[WriterProcess] = []
