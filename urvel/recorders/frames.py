@@ -25,7 +25,7 @@ def send(fd: int, message: object) -> None:
     data = pickle.dumps(message, protocol=5, buffer_callback=buffers.append)
     raws = [b.raw() for b in buffers]
     head = _HEAD.pack(len(data), len(raws)) + struct.pack(f"<{len(raws)}Q", *(r.nbytes for r in raws))
-    parts = [memoryview(p) for p in (head, data, *raws) if len(p)]
+    parts = [v for v in (memoryview(head), memoryview(data), *raws) if v.nbytes]
     while parts:
         n = os.writev(fd, parts[:_IOV_MAX])
         while parts and n >= parts[0].nbytes:  # drop what was written whole, keep a part's rest
