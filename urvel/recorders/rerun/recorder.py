@@ -77,7 +77,9 @@ class RerunRecorder:
     def write(self, c: Chunk) -> None:
         """Buffer chunks up to SEND_STEPS samples, then send them: each send_columns call costs about
         0.3 ms whatever its length, and a write sends some 20 of them (5 µs a step at 1000-step chunks,
-        under 1 µs at 5000, measured)."""
+        under 1 µs at 5000, measured); each SDK chunk also carries its schema through the file sink, so
+        10 000 cost the child writer 1–2 µs a step less than 5000 (make bench; memory: 10 000 steps are
+        about 7 MB)."""
         self._pipe.check()  # a failed write (full disk) stops the run now, not at close
         self._pending.append(c)
         self._pending_steps += len(c)
