@@ -6,9 +6,10 @@ a plain ``python -m urvel.recorders.child`` (no fork: it inherits none of the lo
 early (``prestart``, at the CLI's launch) so that its imports (rerun: ~0.8 s) overlap the plan build,
 and kept for the next batch of the same process.
 
-Protocol, over two pipes: frames of a pickle and its arrays (urvel.recorders.frames). Each request but ``write`` gets one
-reply, ``(error, value)``; a ``write`` gets one only if it failed (and the child then writes no more).
-``error`` is the child's OSError (errno and text kept) or a RuntimeError naming any other exception. A child that dies (killed, crashed) closes its pipe: the parent reads end-of-file
+Protocol, over two pipes: frames of a pickle and its arrays (urvel.recorders.frames). Each request but
+``write`` gets one reply, ``(error, value)``; a ``write`` gets one only if it failed (the child then
+writes no more). ``error`` is the child's OSError (errno and text kept) or a RuntimeError naming any
+other exception. A child that dies (killed, crashed) closes its pipe: the parent reads end-of-file
 and raises ``WriterDied``, never waits for good.
 """
 
