@@ -29,7 +29,7 @@ from urvel.rotations import quat_wxyz_from_matrices, xyzw_from_wxyz
 from urvel.streams import Chunk, Final, concat
 
 ELLIPSOID_SCALE_M = 0.15  # ellipsoid half-size per singular value of J_p [m per (m/s)/(rad/s)]
-SEND_STEPS = 5000  # samples per send_columns batch (see RerunRecorder.write)
+SEND_STEPS = 10000  # samples per send_columns batch (see RerunRecorder.write)
 ELLIPSOID_PERIOD_S = 0.02  # the ellipsoid is drawn at 50 Hz of sim time (its eigh costs ~2 µs a sample)
 TRANSFORM_PERIOD_S = (
     0.01  # the robot, the tool and the error arrow at 100 Hz of sim time (a step, if dt is longer)
@@ -77,7 +77,9 @@ class RerunRecorder:
     def write(self, c: Chunk) -> None:
         """Buffer chunks up to SEND_STEPS samples, then send them: each send_columns call costs about
         0.3 ms whatever its length, and a write sends some 20 of them (5 µs a step at 1000-step chunks,
-        under 1 µs at 5000, measured)."""
+        under 1 µs at 5000, measured); each SDK chunk also carries its schema through the file sink, so
+        10 000 cost the child writer 1–2 µs a step less than 5000 (make bench; memory: 10 000 steps are
+        about 7 MB)."""
         self._pipe.check()  # a failed write (full disk) stops the run now, not at close
         self._pending.append(c)
         self._pending_steps += len(c)
