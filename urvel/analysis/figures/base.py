@@ -119,17 +119,20 @@ def save(fig, path: Path) -> Path:
 
 
 def _write_png(fig, path: Path) -> None:
-    import io
-
     from PIL import Image  # a matplotlib dependency
 
     from urvel.atomic import commit, temp_path
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
-    buf.seek(0)
+    # savefig would run the constrained layout twice per draw and draw twice (once to lay out), then
+    # encode a PNG only for it to be decoded again: lay out once, freeze it, draw once, take the pixels.
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        engine.execute(fig)
+        fig.set_layout_engine("none")
+    fig.canvas.draw()
+    rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3]
     # A 256-colour palette makes the PNG about 3× smaller and looks the same for line plots.
-    image = Image.open(buf).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    image = Image.fromarray(rgb).quantize(colors=256, method=Image.Quantize.MEDIANCUT)
     tmp = temp_path(path)
     image.save(tmp, format="PNG", optimize=True)
     commit(tmp, path)
