@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from urvel.analysis.study import Study
 
 ROWS = 2
+MAX_LABELS = 8  # labelled swept values per panel
 
 
 def _values(study: Study, key: str) -> np.ndarray:
@@ -36,29 +37,46 @@ def _reach_panel(ax, study: Study, x: np.ndarray) -> None:
     ax.set_title("time to reach [s] (gap: not reached)")
 
 
-def _swept_axis(ax, study: Study, x_num: np.ndarray | None, x: np.ndarray) -> None:
-    """The x axis: the swept values (log or symlog when they span a wide range), or the variants' labels."""
+def _swept_axis(axes: list, study: Study, x_num: np.ndarray | None, x: np.ndarray) -> None:
+    """The panels' shared x axis: the swept values (log or symlog when they span a wide range), or the
+    variants' labels. A grid line at every value; a label at every k-th (at most MAX_LABELS: more would
+    overlap), on the lowest panel of each column only (text layout is most of a figure's cost)."""
+    from matplotlib import rcParams
+    from matplotlib.collections import LineCollection
+
+    first = axes[0]  # the panels share x: its scale, limits and ticks are every panel's
     if x_num is not None:
         positive = x_num[x_num > 0]
         if (x_num == 0).any() and positive.size:
-            ax.set_xscale("symlog", linthresh=float(positive.min()), linscale=0.5)
+            first.set_xscale("symlog", linthresh=float(positive.min()), linscale=0.5)
         elif positive.size == x_num.size and x_num.max() / x_num.min() > 20:
-            ax.set_xscale("log")
-        labels = [r.axes[study.axes[0]] for r in study.runs]
-        ax.set_xticks(x_num)
-        ax.set_xticklabels(labels, rotation=45 if len(labels) > 6 else 0, fontsize=7)
-        if ax.get_xscale() != "linear":
-            ax.minorticks_off()
+            first.set_xscale("log")
+        ticks, labels = x_num, [r.axes[study.axes[0]] for r in study.runs]
+        style: dict = {"rotation": 45 if len(labels) > 6 else 0, "fontsize": 7}
         # the same 4 % margin on every panel, measured in the scale's own coordinates
-        tr = ax.xaxis.get_transform()
+        tr = first.xaxis.get_transform()
         lo, hi = tr.transform([x_num.min(), x_num.max()])
         pad = 0.04 * (hi - lo) if hi > lo else 1.0
-        ax.set_xlim(*tr.inverted().transform([lo - pad, hi + pad]))
+        first.set_xlim(*tr.inverted().transform([lo - pad, hi + pad]))
     else:
-        ax.set_xticks(x)
-        values = [", ".join(r.axes[a] for a in study.axes) for r in study.runs]
-        ax.set_xticklabels(values, rotation=30, ha="right", fontsize=7)
-    ax.set_xlabel(" × ".join(axis_title(a) for a in study.axes))
+        ticks, labels = x, [", ".join(r.axes[a] for a in study.axes) for r in study.runs]
+        style = {"rotation": 30, "ha": "right", "fontsize": 7}
+    step = math.ceil(len(ticks) / MAX_LABELS)
+    title = " × ".join(axis_title(a) for a in study.axes)
+    cols = math.ceil(len(axes) / ROWS) if len(axes) > 1 else 1
+    for i, ax in enumerate(axes):
+        lowest = i + cols >= len(axes)  # nothing visible below it
+        if lowest:
+            ax.set_xticks(ticks[::step], labels[::step], **style)
+        ax.tick_params(axis="x", which="both", labelbottom=lowest)
+        ax.minorticks_off()
+        ax.xaxis.grid(False)
+        grid = LineCollection([[(v, 0), (v, 1)] for v in ticks], transform=ax.get_xaxis_transform(),
+                              colors=rcParams["grid.color"], linewidths=rcParams["grid.linewidth"],
+                              alpha=rcParams["grid.alpha"], zorder=1.5)  # fmt: skip
+        ax.add_collection(grid, autolim=False)
+        if lowest:
+            ax.set_xlabel(title)
 
 
 def _segment_lines(ax, study: Study, key: str, cols: list[tuple[int, str]]) -> list:
@@ -94,7 +112,7 @@ def metric_figure(study: Study, out: Path) -> Path:
     """Draw metrics.png into ``out``: a panel per plotted metric, each segment's own value a line (the
     whole run's is the largest or smallest of them: report.md's results), then the times to reach."""
     shown = metrics.plotted()
-    fig, axes = figure("metrics.png", ROWS, math.ceil((len(shown) + 1) / ROWS), sharex=False)
+    fig, axes = figure("metrics.png", ROWS, math.ceil((len(shown) + 1) / ROWS))
     x_num = numeric_axis(study)
     x = x_of(study)
     v_max = next((float(r.series["v_max_rad_s"].max()) for r in study.runs if r.series is not None), None)
@@ -112,8 +130,7 @@ def metric_figure(study: Study, out: Path) -> Path:
     _reach_panel(axes[len(shown)], study, x)
     for ax in axes[len(shown) + 1 :]:
         ax.set_visible(False)
-    for ax in axes:
-        _swept_axis(ax, study, x_num, x)
+    _swept_axis(list(axes[: len(shown) + 1]), study, x_num, x)
     if lines:
         fig.legend(lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8,
                    title="segment", title_fontsize=8)  # fmt: skip
