@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from urvel.analysis.figures import layout
+from urvel.analysis.figures.layout import COLORBAR
 from urvel.analysis.figures.parallel import run as render
 from urvel.analysis.labels import axis_title, variant
 
@@ -74,9 +76,7 @@ def label(study: Study, run: RunData) -> str:
 def figure(name: str, rows: int, cols: int = 1, sharex: bool = True):
     """A figure of ``SIZES[name]`` pixels and its axes, flattened."""
     w, h = SIZES[name]
-    fig, axes = plt().subplots(
-        rows, cols, figsize=(w / DPI, h / DPI), dpi=DPI, sharex=sharex, squeeze=False, layout="constrained"
-    )
+    fig, axes = plt().subplots(rows, cols, figsize=(w / DPI, h / DPI), dpi=DPI, sharex=sharex, squeeze=False)
     return fig, axes.ravel()
 
 
@@ -95,17 +95,21 @@ def legend(fig, axes, study: Study, lines: list) -> None:
         n = len(study.runs)
         cmap = mpl.colors.ListedColormap(colors(n))
         norm = mpl.colors.BoundaryNorm(np.arange(n + 1) - 0.5, n)
-        cb = fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), ax=list(axes), location="right")
+        cax = fig.add_axes((0.0, 0.0, 1.0, 1.0), label=COLORBAR)  # placed by urvel.analysis.figures.layout
+        cb = fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax)
         ticks = np.arange(0, n, max(1, n // 8))
         cb.set_ticks(ticks, labels=[study.runs[i].axes[study.axes[0]] for i in ticks])
         cb.set_label(axis_title(study.axes[0]))
         return
     if len(lines) > 1:
         title = ", ".join(axis_title(a) for a in study.axes) if len(study.axes) > 1 else None
-        fig.legend(
-            lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8, title=title,
-            title_fontsize=8,
-        )  # fmt: skip
+        fig_legend(fig, lines, title)
+
+
+def fig_legend(fig, handles: list, title: str | None = None) -> None:
+    """The figure's legend, at its top right (urvel.analysis.figures.layout keeps the panels clear of it)."""
+    fig.legend(handles, [h.get_label() for h in handles], loc="upper right", fontsize=8, title=title,
+               title_fontsize=8)  # fmt: skip
 
 
 def save(fig, path: Path) -> Path:
@@ -123,12 +127,8 @@ def _write_png(fig, path: Path) -> None:
 
     from urvel.atomic import commit, temp_path
 
-    # savefig would run the constrained layout twice per draw and draw twice (once to lay out), then
-    # encode a PNG only for it to be decoded again: lay out once, freeze it, draw once, take the pixels.
-    engine = fig.get_layout_engine()
-    if engine is not None:
-        engine.execute(fig)
-        fig.set_layout_engine("none")
+    # savefig would encode a PNG only for it to be decoded again: lay out, draw once, take the pixels.
+    layout.apply(fig)
     fig.canvas.draw()
     rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3]
     # A 256-colour palette makes the PNG about 3× smaller and looks the same for line plots (mean error

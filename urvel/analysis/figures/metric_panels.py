@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from urvel.analysis import metrics
-from urvel.analysis.figures.base import figure, numeric_axis, save
+from urvel.analysis.figures.base import fig_legend, figure, numeric_axis, save
 from urvel.analysis.labels import axis_title
 from urvel.analysis.study import reach_times, segment_columns, segments_by_column
 
@@ -44,6 +44,7 @@ def _swept_axis(axes: list, study: Study, x_num: np.ndarray | None, x: np.ndarra
     from matplotlib import rcParams
     from matplotlib.collections import LineCollection
 
+    step = math.ceil(len(x) / MAX_LABELS)
     first = axes[0]  # the panels share x: its scale, limits and ticks are every panel's
     if x_num is not None:
         positive = x_num[x_num > 0]
@@ -52,7 +53,8 @@ def _swept_axis(axes: list, study: Study, x_num: np.ndarray | None, x: np.ndarra
         elif positive.size == x_num.size and x_num.max() / x_num.min() > 20:
             first.set_xscale("log")
         ticks, labels = x_num, [r.axes[study.axes[0]] for r in study.runs]
-        style: dict = {"rotation": 45 if len(labels) > 6 else 0, "fontsize": 7}
+        style: dict = {}
+        rotation = 45 if len(labels) > 6 else 0
         # the same 4 % margin on every panel, measured in the scale's own coordinates
         tr = first.xaxis.get_transform()
         lo, hi = tr.transform([x_num.min(), x_num.max()])
@@ -60,15 +62,14 @@ def _swept_axis(axes: list, study: Study, x_num: np.ndarray | None, x: np.ndarra
         first.set_xlim(*tr.inverted().transform([lo - pad, hi + pad]))
     else:
         ticks, labels = x, [", ".join(r.axes[a] for a in study.axes) for r in study.runs]
-        style = {"rotation": 30, "ha": "right", "fontsize": 7}
-    step = math.ceil(len(ticks) / MAX_LABELS)
+        style, rotation = {"ha": "right"}, 30
     title = " × ".join(axis_title(a) for a in study.axes)
     cols = math.ceil(len(axes) / ROWS) if len(axes) > 1 else 1
     for i, ax in enumerate(axes):
         lowest = i + cols >= len(axes)  # nothing visible below it
         if lowest:
             ax.set_xticks(ticks[::step], labels[::step], **style)
-        ax.tick_params(axis="x", which="both", labelbottom=lowest)
+        ax.tick_params(axis="x", which="both", labelbottom=lowest, labelrotation=rotation, labelsize=7)
         ax.minorticks_off()
         ax.xaxis.grid(False)
         grid = LineCollection([[(v, 0), (v, 1)] for v in ticks], transform=ax.get_xaxis_transform(),
@@ -132,8 +133,7 @@ def metric_figure(study: Study, out: Path) -> Path:
         ax.set_visible(False)
     _swept_axis(list(axes[: len(shown) + 1]), study, x_num, x)
     if lines:
-        fig.legend(lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8,
-                   title="segment", title_fontsize=8)  # fmt: skip
+        fig_legend(fig, lines, "segment")
     elif axes[len(shown)].get_lines():  # no segment lines: the times' own legend names the targets
         axes[len(shown)].legend(fontsize=7)
     return save(fig, out / "metrics.png")

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from urvel.analysis import metrics
-from urvel.analysis.figures.base import colors, figure, save
+from urvel.analysis.figures.base import colors, fig_legend, figure, save
 from urvel.analysis.labels import axis_title
 from urvel.analysis.stats import Group, groups, wilson
 from urvel.analysis.study import segment_columns
@@ -54,7 +54,8 @@ class Layout:
     def finish(self, ax, title: str) -> None:
         ax.set_title(title)
         ax.set_xticks(range(len(self.x)))
-        ax.set_xticklabels(self.x, rotation=45 if len(self.x) > 8 else 0, fontsize=7)
+        ax.set_xticklabels(self.x)
+        ax.tick_params(axis="x", labelrotation=45 if len(self.x) > 8 else 0, labelsize=7)
         ax.set_xlim(-0.5, len(self.x) - 0.5)
         ax.set_xlabel(axis_title(self.x_axis) if self.x_axis else "")
 
@@ -64,7 +65,7 @@ class Layout:
                 ax.plot([], [], "s", color=c, label=s)[0]
                 for s, c in zip(self.series, self.colors, strict=True)
             ]
-            fig.legend(handles=handles, loc="outside right upper", fontsize=8)
+            fig_legend(fig, handles)
 
 
 def _boxes(ax, layout: Layout, values: list[tuple[Group, np.ndarray]], log: bool) -> None:
