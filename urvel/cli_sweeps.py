@@ -117,6 +117,9 @@ def sweep(
         except OSError as exc:
             raise RunError(f"{out_dir / 'sweep.csv'}: cannot write: {describe(exc)}") from None
 
+    from urvel.analysis.figures.base import warm_up
+
+    warm_up()  # the report's set-up overlaps the simulation (compiled, without the GIL, or on workers)
     with signals.deferred() as stop:
         interrupted = run_sweep(
             plan, out_dir, Outputs(mcap=record, rrd=record), jobs, not quiet, scheduler, resume, rows

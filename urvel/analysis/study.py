@@ -19,6 +19,10 @@ from urvel.scenario import ScenarioError
 from urvel.sweeps.axes import SAMPLE
 from urvel.sweeps.run import MANIFEST
 
+# libyaml's parser with PyYAML's safe constructor: the same objects as yaml.safe_load, ~8× faster (a
+# sweep's report reads every variant's scenario.yaml)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 @dataclass(frozen=True)
 class RunData:
@@ -69,7 +73,7 @@ def _read_run(folder: Path, axes: dict[str, str]) -> RunData:
     try:
         summary = json.loads((folder / "summary.json").read_text())
         scenario = (
-            yaml.safe_load((folder / "scenario.yaml").read_text())
+            yaml.load((folder / "scenario.yaml").read_text(), Loader=_LOADER)
             if (folder / "scenario.yaml").is_file()
             else {}
         )

@@ -7,6 +7,7 @@ pixels (``SIZES``), so a report is the same however it is built.
 from __future__ import annotations
 
 import functools
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -37,8 +38,13 @@ SIZES = {  # file -> (width, height) [px]
 MAX_LEGEND = 12  # more variants than this on one numeric axis get a colour bar instead of a legend
 
 
+_warming: threading.Thread | None = None
+
+
 def plt():
     """matplotlib.pyplot on the Agg backend, with the report's style (imported on first use: it is slow)."""
+    if _warming is not None and _warming is not threading.current_thread():
+        _warming.join()  # its imports first: then no figure is drawn while another thread starts up
     import matplotlib
 
     matplotlib.use("Agg")
@@ -46,6 +52,35 @@ def plt():
 
     pyplot.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "axes.titlesize": 10})
     return pyplot
+
+
+def warm_up() -> None:
+    """Import matplotlib and draw a first, throw-away figure (fonts, mathtext) in a background thread.
+
+    A sweep starts it before its simulation, which runs in compiled code without the GIL, so that this
+    work (about a second) overlaps it instead of delaying the report; ``plt()`` waits for it. It draws
+    nothing that is kept, so the figures are the same bytes with or without it."""
+    global _warming
+    if _warming is None:
+        _warming = threading.Thread(target=_first_figure, name="urvel-figures-warm-up", daemon=True)
+        _warming.start()
+
+
+def _first_figure() -> None:
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from PIL import Image  # noqa: F401 - imported here, used by _write_png
+
+        plt()
+        fig = Figure(figsize=(2, 2), dpi=DPI)
+        FigureCanvasAgg(fig)
+        ax = fig.subplots()
+        ax.semilogy([0.0, 1.0], [1e-3, 1.0])  # the log axis' mathtext labels
+        ax.set_title("‖e‖ θ λ σ_min")
+        fig.canvas.draw()
+    except BaseException:  # noqa: BLE001, S110 - only a head start: the report's own plt() reports any error
+        pass
 
 
 def colors(n: int) -> list:

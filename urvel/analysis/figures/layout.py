@@ -109,11 +109,23 @@ def apply(fig) -> None:
         title = _label_px(fig, renderer, ax.title, mpl.rcParams["axes.titlepad"])
         above[first] = max(above[first], title + _offset_px(fig, renderer, ax))
     right = PAD_PX
-    cbar = next((ax for ax in fig.axes if ax.get_label() == COLORBAR), None)
-    if cbar is not None:
+    if (cbar := next((ax for ax in fig.axes if ax.get_label() == COLORBAR), None)) is not None:
         right += 2 * PAD_PX + COLORBAR_PX + _axis_px(fig, renderer, cbar.yaxis, "right")
     for legend in fig.legends:
         right = max(right, legend.get_window_extent(renderer).width + 2 * PAD_PX)
+    out = _texts_out(fig, renderer, cells, (left, below, above, right), w_px, h_px)  # where they land
+    if any(v > 0 for v in out):  # annotations beyond their panel: room for them too (a second pass)
+        out_l, out_b, out_t, out_r = out
+        left[0] += out_l
+        below[-1] += out_b
+        above[0] += out_t
+        right += out_r
+    _place(fig, cells, (left, below, above, right), w_px, h_px)
+
+
+def _place(fig, cells, room, w_px: float, h_px: float) -> None:
+    left, below, above, right = room
+    n_rows, n_cols = cells[0][0].get_subplotspec().get_gridspec().get_geometry()
     l_px, r_px = left[0] + PAD_PX, right
     t_px, b_px = above[0] + PAD_PX, below[-1] + PAD_PX
     ws_px = max(left[1:], default=0.0) + PAD_PX
@@ -124,9 +136,34 @@ def apply(fig) -> None:
         left=l_px / w_px, right=1 - r_px / w_px, bottom=b_px / h_px, top=1 - t_px / h_px,
         wspace=ws_px / ax_w, hspace=hs_px / ax_h,
     )  # fmt: skip
+    cbar = next((ax for ax in fig.axes if ax.get_label() == COLORBAR), None)
     if cbar is not None:
         x0 = 1 - (r_px - 2 * PAD_PX) / w_px
         cbar.set_position([x0, b_px / h_px, COLORBAR_PX / w_px, 1 - (t_px + b_px) / h_px])
+
+
+def _texts_out(fig, renderer, cells, room, w_px: float, h_px: float) -> tuple[float, ...]:
+    """How far [px] the panels' annotations reach past the outer panels' edges (left, bottom, top,
+    right), once the panels are placed: the λ labels of tradeoff.png, the names of the events."""
+    _place(fig, cells, room, w_px, h_px)
+    n_rows, n_cols = cells[0][0].get_subplotspec().get_gridspec().get_geometry()
+    out = [0.0, 0.0, 0.0, 0.0]
+    for ax, first, last, col in cells:
+        texts = [t for t in ax.texts if t.get_visible() and t.get_in_layout() and t.get_text()]
+        if not texts:
+            continue
+        box = ax.get_window_extent(renderer)
+        for t in texts:
+            b = t.get_window_extent(renderer)
+            if col == 0:
+                out[0] = max(out[0], box.x0 - b.x0)
+            if last == n_rows - 1:
+                out[1] = max(out[1], box.y0 - b.y0)
+            if first == 0:
+                out[2] = max(out[2], b.y1 - box.y1)
+            if col == n_cols - 1:
+                out[3] = max(out[3], b.x1 - box.x1)
+    return tuple(out)
 
 
 def _offset_px(fig, renderer, ax) -> float:
