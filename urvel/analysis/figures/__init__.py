@@ -3,7 +3,8 @@
 ``base``: what every figure shares (sizes, colours, legend, saving); ``time_series``: curves against
 time; ``metric_panels``: metrics.png, the summary metrics against the swept value; ``statistics``: a
 Monte-Carlo sweep's shares and distributions, in place of the others; ``lab``: a single run's joints.png;
-``tradeoff``: a λ sweep's error against peak command into a singular configuration.
+``tradeoff``: a λ sweep's error against peak command into a singular configuration; ``layout``: where
+the panels go, measured once from the text around them.
 """
 
 from __future__ import annotations
