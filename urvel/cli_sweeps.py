@@ -118,8 +118,10 @@ def sweep(
             raise RunError(f"{out_dir / 'sweep.csv'}: cannot write: {describe(exc)}") from None
 
     from urvel.analysis.figures.base import warm_up
+    from urvel.sweeps.cluster import scheduler_address
 
-    warm_up()  # the report's set-up overlaps the simulation (compiled, without the GIL, or on workers)
+    if scheduler_address(scheduler) is None:  # the report's set-up overlaps the simulation (compiled,
+        warm_up()  # without the GIL, or on local workers); not the connection to a remote scheduler
     with signals.deferred() as stop:
         interrupted = run_sweep(
             plan, out_dir, Outputs(mcap=record, rrd=record), jobs, not quiet, scheduler, resume, rows
