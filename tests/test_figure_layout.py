@@ -7,22 +7,11 @@ import numpy as np
 import pytest
 from helpers import invoke
 from PIL import Image
+from test_report import SCENARIO  # a 3-segment λ sweep: through a singular configuration, then reset
 
 from urvel.analysis.figures import base, layout
 from urvel.analysis.figures.metric_panels import MAX_LABELS
 
-SCENARIO = """
-name: lay
-robot: {model: ur3e, joint_velocity_limit: 0.7}
-simulation: {dt: 0.02, duration: 0.6}
-targets:
-  t1: {joints: [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]}
-singular:
-  s2: [pi/3, 0, 0, -pi/2, 0, 0]
-schedule:
-  - {at: 0.0, target: t1}
-  - {at: 0.3, target: s2}
-"""
 FEW = "0,0.05,0.2"  # a legend
 MANY = ",".join(f"{v:g}" for v in [0.0, *np.geomspace(1e-3, 0.2, 15).round(6)])  # a colour bar, 16 labels
 
@@ -31,8 +20,8 @@ MANY = ",".join(f"{v:g}" for v in [0.0, *np.geomspace(1e-3, 0.2, 15).round(6)]) 
 def figures(request, tmp_path_factory) -> Path:
     """The figures folder of a λ sweep of 3 variants (a legend) or 16 (a colour bar)."""
     tmp = tmp_path_factory.mktemp("layout")
-    (tmp / "lay.yaml").write_text(textwrap.dedent(SCENARIO))
-    r = invoke("sweep", "lambda", str(tmp / "lay.yaml"), "--values", request.param, "--no-record", "-q",
+    (tmp / "rep.yaml").write_text(textwrap.dedent(SCENARIO))
+    r = invoke("sweep", "lambda", str(tmp / "rep.yaml"), "--values", request.param, "--no-record", "-q",
                "--jobs", "1", "--out", str(tmp / "out"), cwd=tmp)  # fmt: skip
     assert r.exit_code == 0, r.output
     return tmp / "out" / "figures"
@@ -104,8 +93,8 @@ def test_metrics_labels_at_most_a_few_swept_values_on_the_lowest_panels_only(tmp
     from urvel.analysis.figures import metric_panels
     from urvel.analysis.study import load_study
 
-    (tmp_path / "lay.yaml").write_text(textwrap.dedent(SCENARIO))
-    r = invoke("sweep", "lambda", str(tmp_path / "lay.yaml"), "--values", MANY, "--no-record", "-q",
+    (tmp_path / "rep.yaml").write_text(textwrap.dedent(SCENARIO))
+    r = invoke("sweep", "lambda", str(tmp_path / "rep.yaml"), "--values", MANY, "--no-record", "-q",
                "--jobs", "1", "--out", str(tmp_path / "out"), cwd=tmp_path)  # fmt: skip
     assert r.exit_code == 0, r.output
     study = load_study(tmp_path / "out")
