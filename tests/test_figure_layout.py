@@ -16,15 +16,26 @@ FEW = "0,0.05,0.2"  # a legend
 MANY = ",".join(f"{v:g}" for v in [0.0, *np.geomspace(1e-3, 0.2, 15).round(6)])  # a colour bar, 16 labels
 
 
-@pytest.fixture(scope="module", params=[FEW, MANY], ids=["legend", "colorbar"])
-def figures(request, tmp_path_factory) -> Path:
-    """The figures folder of a λ sweep of 3 variants (a legend) or 16 (a colour bar)."""
-    tmp = tmp_path_factory.mktemp("layout")
+def _sweep(tmp: Path, values: str) -> Path:
     (tmp / "rep.yaml").write_text(textwrap.dedent(SCENARIO))
-    r = invoke("sweep", "lambda", str(tmp / "rep.yaml"), "--values", request.param, "--no-record", "-q",
+    r = invoke("sweep", "lambda", str(tmp / "rep.yaml"), "--values", values, "--no-record", "-q",
                "--jobs", "1", "--out", str(tmp / "out"), cwd=tmp)  # fmt: skip
     assert r.exit_code == 0, r.output
-    return tmp / "out" / "figures"
+    return tmp / "out"
+
+
+@pytest.fixture(scope="module")
+def many(tmp_path_factory) -> Path:
+    """A λ sweep folder of 16 variants: its figures have a colour bar."""
+    return _sweep(tmp_path_factory.mktemp("many"), MANY)
+
+
+@pytest.fixture(scope="module", params=["legend", "colorbar"])
+def figures(request, many, tmp_path_factory) -> Path:
+    """The figures folder of a λ sweep of 3 variants (a legend) or 16 (a colour bar)."""
+    if request.param == "colorbar":
+        return many / "figures"
+    return _sweep(tmp_path_factory.mktemp("few"), FEW) / "figures"
 
 
 def test_nothing_is_drawn_at_the_edge_of_any_figure(figures):
@@ -85,7 +96,7 @@ def test_panels_their_text_the_legend_and_the_colour_bar_stay_apart_and_inside(n
         assert not any(other.overlaps(ax.get_window_extent(renderer)) for ax in panels)
 
 
-def test_metrics_labels_at_most_a_few_swept_values_on_the_lowest_panels_only(tmp_path):
+def test_metrics_labels_at_most_a_few_swept_values_on_the_lowest_panels_only(many):
     """metrics.png of a 16-variant sweep: x tick labels on the lowest panel of each column only, at most
     MAX_LABELS each, all of them swept values; a grid line at every swept value of every panel."""
     from matplotlib.collections import LineCollection
@@ -93,11 +104,7 @@ def test_metrics_labels_at_most_a_few_swept_values_on_the_lowest_panels_only(tmp
     from urvel.analysis.figures import metric_panels
     from urvel.analysis.study import load_study
 
-    (tmp_path / "rep.yaml").write_text(textwrap.dedent(SCENARIO))
-    r = invoke("sweep", "lambda", str(tmp_path / "rep.yaml"), "--values", MANY, "--no-record", "-q",
-               "--jobs", "1", "--out", str(tmp_path / "out"), cwd=tmp_path)  # fmt: skip
-    assert r.exit_code == 0, r.output
-    study = load_study(tmp_path / "out")
+    study = load_study(many)
     values = {run.axes["lambda"] for run in study.runs}
     fig, axes = base.figure("metrics.png", metric_panels.ROWS, 5)
     visible = list(axes[:9])
