@@ -59,10 +59,12 @@ def warm_up() -> None:
 
     A sweep starts it before its simulation, which runs in compiled code without the GIL, so that this
     work (about a second) overlaps it instead of delaying the report; ``plt()`` waits for it. It draws
-    nothing that is kept, so the figures are the same bytes with or without it."""
+    nothing that is kept, so the figures are the same bytes with or without it. Not a daemon: a sweep
+    that ends early (bad law, interrupted) waits for it at exit, as a daemon thread still inside
+    matplotlib's C code when the interpreter shuts down can abort the process."""
     global _warming
     if _warming is None:
-        _warming = threading.Thread(target=_first_figure, name="urvel-figures-warm-up", daemon=True)
+        _warming = threading.Thread(target=_first_figure, name="urvel-figures-warm-up")
         _warming.start()
 
 
