@@ -7,11 +7,14 @@ pixels (``SIZES``), so a report is the same however it is built.
 from __future__ import annotations
 
 import functools
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from urvel.analysis.figures import layout
+from urvel.analysis.figures.layout import COLORBAR
 from urvel.analysis.figures.parallel import run as render
 from urvel.analysis.labels import axis_title, variant
 
@@ -35,8 +38,13 @@ SIZES = {  # file -> (width, height) [px]
 MAX_LEGEND = 12  # more variants than this on one numeric axis get a colour bar instead of a legend
 
 
+_warming: threading.Thread | None = None
+
+
 def plt():
     """matplotlib.pyplot on the Agg backend, with the report's style (imported on first use: it is slow)."""
+    if _warming is not None and _warming is not threading.current_thread():
+        _warming.join()  # its imports first: then no figure is drawn while another thread starts up
     import matplotlib
 
     matplotlib.use("Agg")
@@ -44,6 +52,37 @@ def plt():
 
     pyplot.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "axes.titlesize": 10})
     return pyplot
+
+
+def warm_up() -> None:
+    """Import matplotlib and draw a first, throw-away figure (fonts, mathtext) in a background thread.
+
+    A sweep starts it before its simulation, which runs in compiled code without the GIL, so that this
+    work (about a second) overlaps it instead of delaying the report; ``plt()`` waits for it. It draws
+    nothing that is kept, so the figures are the same bytes with or without it. Not a daemon: a sweep
+    that ends early (bad law, interrupted) waits for it at exit, as a daemon thread still inside
+    matplotlib's C code when the interpreter shuts down can abort the process."""
+    global _warming
+    if _warming is None:
+        _warming = threading.Thread(target=_first_figure, name="urvel-figures-warm-up")
+        _warming.start()
+
+
+def _first_figure() -> None:
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from PIL import Image  # noqa: F401 - imported here, used by _write_png
+
+        plt()
+        fig = Figure(figsize=(2, 2), dpi=DPI)
+        FigureCanvasAgg(fig)
+        ax = fig.subplots()
+        ax.semilogy([0.0, 1.0], [1e-3, 1.0])  # the log axis' mathtext labels
+        ax.set_title("‖e‖ θ λ σ_min")
+        fig.canvas.draw()
+    except BaseException:  # noqa: BLE001, S110 - only a head start: the report's own plt() reports any error
+        pass
 
 
 def colors(n: int) -> list:
@@ -74,9 +113,7 @@ def label(study: Study, run: RunData) -> str:
 def figure(name: str, rows: int, cols: int = 1, sharex: bool = True):
     """A figure of ``SIZES[name]`` pixels and its axes, flattened."""
     w, h = SIZES[name]
-    fig, axes = plt().subplots(
-        rows, cols, figsize=(w / DPI, h / DPI), dpi=DPI, sharex=sharex, squeeze=False, layout="constrained"
-    )
+    fig, axes = plt().subplots(rows, cols, figsize=(w / DPI, h / DPI), dpi=DPI, sharex=sharex, squeeze=False)
     return fig, axes.ravel()
 
 
@@ -95,17 +132,21 @@ def legend(fig, axes, study: Study, lines: list) -> None:
         n = len(study.runs)
         cmap = mpl.colors.ListedColormap(colors(n))
         norm = mpl.colors.BoundaryNorm(np.arange(n + 1) - 0.5, n)
-        cb = fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), ax=list(axes), location="right")
+        cax = fig.add_axes((0.0, 0.0, 1.0, 1.0), label=COLORBAR)  # placed by urvel.analysis.figures.layout
+        cb = fig.colorbar(mpl.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax)
         ticks = np.arange(0, n, max(1, n // 8))
         cb.set_ticks(ticks, labels=[study.runs[i].axes[study.axes[0]] for i in ticks])
         cb.set_label(axis_title(study.axes[0]))
         return
     if len(lines) > 1:
         title = ", ".join(axis_title(a) for a in study.axes) if len(study.axes) > 1 else None
-        fig.legend(
-            lines, [line.get_label() for line in lines], loc="outside right upper", fontsize=8, title=title,
-            title_fontsize=8,
-        )  # fmt: skip
+        fig_legend(fig, lines, title)
+
+
+def fig_legend(fig, handles: list, title: str | None = None) -> None:
+    """The figure's legend, at its top right (urvel.analysis.figures.layout keeps the panels clear of it)."""
+    fig.legend(handles, [h.get_label() for h in handles], loc="upper right", fontsize=8, title=title,
+               title_fontsize=8)  # fmt: skip
 
 
 def save(fig, path: Path) -> Path:
@@ -119,17 +160,18 @@ def save(fig, path: Path) -> Path:
 
 
 def _write_png(fig, path: Path) -> None:
-    import io
-
     from PIL import Image  # a matplotlib dependency
 
     from urvel.atomic import commit, temp_path
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
-    buf.seek(0)
-    # A 256-colour palette makes the PNG about 3× smaller and looks the same for line plots.
-    image = Image.open(buf).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    # savefig would encode a PNG only for it to be decoded again: lay out, draw once, take the pixels.
+    layout.apply(fig)
+    fig.canvas.draw()
+    rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3]
+    # A 256-colour palette makes the PNG about 3× smaller and looks the same for line plots (mean error
+    # about 1/255). The octree is ~6× faster than median cut and zlib's level 6 ~5× faster than
+    # optimize=True, for files no larger (median cut spends its palette on the antialiasing's blends).
+    image = Image.fromarray(rgb).quantize(colors=256, method=Image.Quantize.FASTOCTREE)
     tmp = temp_path(path)
-    image.save(tmp, format="PNG", optimize=True)
+    image.save(tmp, format="PNG", compress_level=6)
     commit(tmp, path)
