@@ -16,6 +16,7 @@ from pydantic import ValidationError
 
 from urvel import __version__
 from urvel.scenario.badinput import ScenarioError, blame_override, first_error, nonfinite
+from urvel.scenario.emitter import dump_yaml
 from urvel.scenario.models import Event, Scenario, Weights
 from urvel.scenario.targets import JointsTarget, MatrixTarget, PoseTarget, Rotation
 from urvel.scenario.yaml_loader import describe, parse, read_text
@@ -138,6 +139,4 @@ def dump(scenario: Scenario) -> str:
     """The resolved scenario as YAML, every default filled in, with the urvel version."""
     data = scenario.model_dump(mode="json", by_alias=True, exclude_none=True)
     data["urvel_version"] = __version__
-    # libyaml's emitter when present: the same text, 3× faster (a schedule of thousands of events)
-    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-    return yaml.dump(data, Dumper=dumper, sort_keys=False, default_flow_style=None, width=120)
+    return dump_yaml(data)  # PyYAML's text, made without its Python representer (urvel.scenario.emitter)
