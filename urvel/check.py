@@ -102,7 +102,7 @@ def dry_runs(plan: Plan, goals: list[int]) -> list[DryRun]:
     each run aims at its own goal from the first step.
     """
     n = max(1, min(plan.n_steps, round(DRY_RUN_S / plan.dt_s), DRY_RUN_MAX_STEPS))
-    at_start = tuple(replace(ev, goal=None, reset=None) for ev in plan.events if ev.step == 0)
+    at_start = tuple(ev._replace(goal=None, reset=None) for ev in plan.events if ev.step == 0)
     plans = [replace(plan, n_steps=n, initial_goal=g, events=at_start) for g in goals]
     reached: list[float | None] = [None] * len(plans)
     last_sigma = [np.nan] * len(plans)

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from operator import itemgetter
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,9 +39,9 @@ from urvel.scenario import (
 from urvel.scenario.damping import Strategy, strategy
 
 
-@dataclass(frozen=True)
-class Switch:
-    """A schedule switch, resolved: None means 'leave as it is'."""
+class Switch(NamedTuple):
+    """A schedule switch, resolved: None means 'leave as it is'. A NamedTuple, not a frozen dataclass:
+    as immutable, five times quicker to make (a schedule may hold thousands) and to pickle."""
 
     step: int
     goal: int | None
@@ -181,9 +183,10 @@ def _weights(w: Weights) -> tuple[np.ndarray, np.ndarray]:
 
 def switch_of(ev: Event, goal_names: list[str], dt_s: float) -> Switch:
     """A schedule event as the loop applies it, at step round(at / dt)."""
-    K = _weights(ev.weights) if ev.weights is not None else (None, None)
-    goal = goal_names.index(ev.target) if ev.target is not None else None
-    scale = None if ev.velocity_limit is None else ev.velocity_limit == "scale"
+    weights, target, limit = ev.weights, ev.target, ev.velocity_limit
+    K = _weights(weights) if weights is not None else (None, None)
+    goal = goal_names.index(target) if target is not None else None
+    scale = None if limit is None else limit == "scale"
     return Switch(round(ev.at / dt_s), goal, ev.lambda_, K[0], K[1], ev.reset, scale)
 
 
@@ -239,7 +242,7 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
     n_steps = scenario.n_steps
     dt = scenario.simulation.dt
     events = [switch_of(ev, names, dt) for ev in scenario.schedule]
-    events.sort(key=lambda e: e.step)  # stable: file order within a step
+    events.sort(key=itemgetter(0))  # by step; stable: file order within a step
 
     c = scenario.controller
     spec = scenario.robot

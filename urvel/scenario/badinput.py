@@ -76,12 +76,40 @@ def first_error(exc: ValidationError, data: Any) -> tuple[str, str]:
     return key_path(tuple(err["loc"]), data), msg
 
 
+_OTHER = (str, bool, type(None))  # what a YAML file holds besides numbers and containers
+
+
+def _plainly_finite(value: Any) -> bool:
+    """True if ``value`` holds only finite floats, ints within the float range, strings, booleans and
+    None: a quick walk without key paths (a schedule of thousands of events). False means "look closer"."""
+    kind = type(value)
+    if kind is float:
+        return math.isfinite(value)
+    if kind is dict:
+        return all(map(_plainly_finite, value.values()))
+    if kind is list:
+        return all(map(_plainly_finite, value))
+    if kind is int:
+        return -sys.float_info.max <= value <= sys.float_info.max
+    return kind in _OTHER
+
+
 def nonfinite(data: Any) -> tuple[str, str] | None:
     """(key path, what) of the first number in a raw mapping that is not a finite float, else None.
 
     It walks everything, unknown keys and the sweep: section too, so NaN and inf never reach a model,
     a loop or a file, whatever field they sit in.
     """
+    try:
+        if _plainly_finite(data):
+            return None
+    except RecursionError:  # a mapping nested thousands deep (from the API): the walk below has no limit
+        pass
+    return first_nonfinite(data)
+
+
+def first_nonfinite(data: Any) -> tuple[str, str] | None:
+    """nonfinite's answer, by a walk that builds every key path (and has no depth limit)."""
     stack: list[tuple[str, Any]] = [("", data)]
     while stack:
         path, value = stack.pop()

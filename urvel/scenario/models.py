@@ -130,7 +130,14 @@ class Event(Strict):
 
     @model_validator(mode="after")
     def _does_something(self) -> Event:
-        if all(v is None for v in (self.target, self.lambda_, self.weights, self.reset, self.velocity_limit)):
+        # spelled out, not all(...) over a tuple: this runs once per event (a schedule may hold thousands)
+        if (
+            self.target is None
+            and self.lambda_ is None
+            and self.weights is None
+            and self.reset is None
+            and self.velocity_limit is None
+        ):
             raise ValueError("an event needs at least one of target, lambda, weights, reset, velocity_limit")
         return self
 
@@ -196,16 +203,15 @@ class Scenario(Strict):
         if not self.targets and not self.singular:
             raise Located(("targets",), "give at least one target (or a singular configuration to aim at)")
         names = self.goal_names
+        goals, duration, dt, n_steps = set(names), self.simulation.duration, self.simulation.dt, self.n_steps
         for i, event in enumerate(self.schedule):
-            if event.target is not None and event.target not in names:
+            if event.target is not None and event.target not in goals:
                 raise Located(
                     ("schedule", i, "target"),
                     f"unknown target {event.target[:100]!r} (known: {', '.join(names)})",
                 )
-            if event.at >= self.simulation.duration or round(event.at / self.simulation.dt) >= self.n_steps:
-                raise Located(
-                    ("schedule", i, "at"), f"{event.at} s is beyond the duration {self.simulation.duration} s"
-                )
+            if event.at >= duration or round(event.at / dt) >= n_steps:
+                raise Located(("schedule", i, "at"), f"{event.at} s is beyond the duration {duration} s")
         initial = self.simulation.initial
         if isinstance(initial, str):
             ok = initial in self.singular or isinstance(self.targets.get(initial), JointsTarget)
