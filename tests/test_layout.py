@@ -17,7 +17,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("foundation", ("urvel", "urvel.errors", "urvel.atomic", "urvel.rotations", "urvel.signals")),
     ("scenario", ("urvel.scenario", "urvel.robots.registry")),
     ("robots", ("urvel.robots", "urvel.kinematics")),
-    ("plan", ("urvel.plan", "urvel.streams")),
+    ("plan", ("urvel.plan", "urvel.switches", "urvel.streams")),
     ("control", ("urvel.control",)),
     ("loop", ("urvel.simulate",)),
     ("recorders", ("urvel.recorders", "urvel.analysis.metrics")),

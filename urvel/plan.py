@@ -9,9 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from operator import itemgetter
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
@@ -26,30 +24,19 @@ from urvel.rotations import (
     quat_wxyz_from_matrix,
 )
 from urvel.scenario import (
-    Event,
     JointsTarget,
     MatrixTarget,
     PoseTarget,
     Rotation,
     Scenario,
     ScenarioError,
-    Weights,
     dump,
 )
 from urvel.scenario.damping import Strategy, strategy
+from urvel.switches import GainChanges, Switch, as_rows, from_rows, gain_changes, switch_of, switches
 
-
-class Switch(NamedTuple):
-    """A schedule switch, resolved: None means 'leave as it is'. A NamedTuple, not a frozen dataclass:
-    as immutable, five times quicker to make (a schedule may hold thousands) and to pickle."""
-
-    step: int
-    goal: int | None
-    lam: float | None
-    K_position: np.ndarray | None
-    K_orientation: np.ndarray | None
-    reset: bool | None
-    scale_limit: bool | None = None  # velocity_limit: scale (True) or clip (False)
+# Switch and switch_of live in urvel.switches; the loop and the live session import them from here
+__all__ = ["Plan", "Switch", "build_plan", "build_robot", "rotation_matrix", "switch_of"]
 
 
 @dataclass(frozen=True)
@@ -96,6 +83,17 @@ class Plan:
     def scenario_yaml(self) -> str:
         """The resolved scenario as scenario.yaml holds it (urvel.scenario.dump), made once per plan."""
         return dump(self.scenario)
+
+    @cached_property
+    def gains(self) -> GainChanges:
+        """The weights in force from each weights event on (urvel.switches), found once per plan."""
+        return gain_changes(self.events, self.K_position, self.K_orientation)
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "events": as_rows(self.events)}  # to the writer process: plain tuples
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, events=from_rows(state["events"]))
 
 
 def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:
@@ -177,19 +175,6 @@ def _check_speeds(v_max: np.ndarray, robot: Robot, given: bool, file: str) -> No
         )
 
 
-def _weights(w: Weights) -> tuple[np.ndarray, np.ndarray]:
-    return w.K_position, w.K_orientation
-
-
-def switch_of(ev: Event, goal_names: list[str], dt_s: float) -> Switch:
-    """A schedule event as the loop applies it, at step round(at / dt)."""
-    weights, target, limit = ev.weights, ev.target, ev.velocity_limit
-    K = _weights(weights) if weights is not None else (None, None)
-    goal = goal_names.index(target) if target is not None else None
-    scale = None if limit is None else limit == "scale"
-    return Switch(round(ev.at / dt_s), goal, ev.lambda_, K[0], K[1], ev.reset, scale)
-
-
 def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Path(".")) -> Plan:
     """Resolve a scenario against its robot; raise ScenarioError (file, key path) on what only the robot knows."""
     robot = build_robot(scenario, file, base_dir)
@@ -241,8 +226,7 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
 
     n_steps = scenario.n_steps
     dt = scenario.simulation.dt
-    events = [switch_of(ev, names, dt) for ev in scenario.schedule]
-    events.sort(key=itemgetter(0))  # by step; stable: file order within a step
+    events = switches(scenario.schedule, names, dt)
 
     c = scenario.controller
     spec = scenario.robot
@@ -270,7 +254,7 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
     _check_within(q0, q_lower, q_upper, robot, file, "simulation.initial")
     if c.reset_configuration is not None or any(ev.reset for ev in scenario.schedule):
         _check_within(q_reset, q_lower, q_upper, robot, file, "controller.reset_configuration")
-    K_position, K_orientation = _weights(c.weights)
+    K_position, K_orientation = c.weights.K_position, c.weights.K_orientation
     return Plan(
         scenario=scenario,
         robot=robot,
@@ -283,7 +267,7 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
         base_from_goal=base_from_goal,
         goal_quat_wxyz=np.array([quat_wxyz_from_matrix(T[:3, :3]) for T in base_from_goal]),
         initial_goal=0,  # the first target (or singular configuration) until the schedule says otherwise
-        events=tuple(events),
+        events=events,
         lam=c.lambda_,
         damping=strategy(c.damping),
         K_position=K_position,

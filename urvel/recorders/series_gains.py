@@ -23,17 +23,11 @@ def gains_at(plan: Plan, step: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     """(which, K_p (M, 3, 3), K_o (M, 3, 3)): sample i runs with gains number ``which[i]``.
 
     Number 0 is the scenario's; each schedule event that sets weights at step s makes the next one from
-    sample s on (events at a step apply before its sample, in file order, so the last one wins).
+    sample s on (events at a step apply before its sample, in file order, so the last one wins). The
+    events are read once per plan (Plan.gains), not once per chunk.
     """
-    changes = [
-        (ev.step, ev.K_position, ev.K_orientation)
-        for ev in plan.events
-        if ev.K_position is not None and ev.K_orientation is not None  # an event sets both
-    ]
-    Kp = np.stack([plan.K_position, *(kp for _, kp, _ in changes)])
-    Ko = np.stack([plan.K_orientation, *(ko for _, _, ko in changes)])
-    steps = np.array([step for step, _, _ in changes], dtype=float)
-    return np.searchsorted(steps, step, side="right"), Kp, Ko
+    g = plan.gains
+    return np.searchsorted(g.steps, step, side="right"), g.K_position, g.K_orientation
 
 
 def dls_bound_rad_s(
