@@ -104,19 +104,39 @@ def scalar(value: Any, context: int) -> str:
     raise Unsupported(kind)
 
 
+_FLOW_KEYS: dict[str, str] = {}  # a flow mapping's string keys, as written (a few field names)
+
+
+def _flow_key(k: Any) -> str:
+    text = scalar(k, _FLOW_KEY)
+    if type(k) is str and len(_FLOW_KEYS) < 4096:
+        _FLOW_KEYS[k] = text
+    return text
+
+
+def _flow_value(v: Any) -> str:
+    if type(v) is float:  # _float's common case inline: every number of a schedule comes here
+        text = repr(v)
+        return text if "e" not in text and "n" not in text else _float(v)
+    return scalar(v, _FLOW)
+
+
 def _flow_body(value: dict | list) -> str | None:
     """A collection's items as one flow line (``a: 1, b: 2``), or None if one is a container."""
+    if not isinstance(value, dict):
+        if any(type(v) in _CONTAINERS for v in value):
+            return None
+        return ", ".join(map(_flow_value, value))
     parts = []
-    if type(value) is dict:
-        for k, v in value.items():
-            if type(v) in _CONTAINERS:
-                return None
-            parts.append(f"{scalar(k, _FLOW_KEY)}: {scalar(v, _FLOW)}")
-    else:
-        for v in value:
-            if type(v) in _CONTAINERS:
-                return None
-            parts.append(scalar(v, _FLOW))
+    for k, v in value.items():  # written out, not by calls per item: this runs for every event
+        kind = type(v)
+        if kind is dict or kind is list:
+            return None
+        text = repr(v) if kind is float else scalar(v, _FLOW)
+        if kind is float and ("e" in text or "n" in text):
+            text = _float(v)
+        key = _FLOW_KEYS.get(k) if type(k) is str else None
+        parts.append(f"{key or _flow_key(k)}: {text}")
     return ", ".join(parts)
 
 
