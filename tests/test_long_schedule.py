@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import pickle
 import sys
 from pathlib import Path
 from typing import Any
@@ -143,3 +144,29 @@ def test_deep_nesting_is_still_walked() -> None:
     path, what = nonfinite({"sweep": data})
     assert path == "sweep" + ".0" * (sys.getrecursionlimit() * 3)
     assert what == "must be a finite number, got nan"
+
+
+def test_pickled_plan_is_the_same_plan() -> None:
+    """A plan with a long schedule pickled (as to the writer process) comes back equal: the scenario's
+    events with their values and fields set, its YAML, the switches (still Switches), the gains."""
+    data = exercise_data(N)
+    data["schedule"][7] = {"at": 0.07, "weights": {"position": [2.0, 2.0, 2.0]}, "velocity_limit": "scale"}
+    data["schedule"][9] = {"at": 0.09, "target": "target_2", "reset": None}
+    scenario = validate(data, str(EXERCISE))
+    plan = build_plan(scenario, str(EXERCISE), EXERCISE.parent)
+    back = pickle.loads(pickle.dumps(plan, protocol=5))
+    assert back.scenario == scenario
+    assert [e.model_fields_set for e in back.scenario.schedule] == [
+        e.model_fields_set for e in scenario.schedule
+    ]
+    assert back.scenario.model_dump() == scenario.model_dump()
+    assert back.scenario_yaml == plan.scenario_yaml
+    assert [type(sw) for sw in back.events] == [type(sw) for sw in plan.events]
+    for a, b in zip(back.events, plan.events, strict=True):
+        assert a.step == b.step and a.goal == b.goal and a.lam == b.lam and a.reset == b.reset
+        assert a.scale_limit == b.scale_limit
+        np.testing.assert_array_equal(
+            a.K_position if a.K_position is not None else [], b.K_position if b.K_position is not None else []
+        )
+    np.testing.assert_array_equal(back.gains.steps, plan.gains.steps)
+    np.testing.assert_array_equal(back.gains.K_position, plan.gains.K_position)

@@ -36,6 +36,7 @@ from urvel.scenario.fields import (
     check_name,
     weight_matrix,
 )
+from urvel.scenario.pickled import as_rows, from_rows
 from urvel.scenario.robot import RobotSpec
 from urvel.scenario.targets import JointsTarget, Strict, Target
 
@@ -222,6 +223,17 @@ class Scenario(Strict):
                     f"unknown configuration {initial[:100]!r} (known: {', '.join(known) or 'none'}; or give joint angles)",
                 )
         return self
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled with its schedule as rows (urvel.scenario.pickled): a plan takes it to the writer process."""
+        state = super().__getstate__()
+        return {**state, "__dict__": {**state["__dict__"], "schedule": as_rows(self.schedule, Event)}}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        values = state["__dict__"]
+        super().__setstate__(
+            {**state, "__dict__": {**values, "schedule": from_rows(values["schedule"], Event)}}
+        )
 
     @property
     def goal_names(self) -> list[str]:
