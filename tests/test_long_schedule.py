@@ -3,6 +3,7 @@ events say (no-op events change nothing), and the quick finiteness check agrees 
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import pickle
@@ -19,6 +20,7 @@ from urvel.plan import build_plan
 from urvel.runs.runner import Outputs, run_plans
 from urvel.scenario import ScenarioError, validate
 from urvel.scenario.badinput import first_nonfinite, nonfinite
+from urvel.scenario.bulk import gc_paused
 
 REPO = Path(__file__).resolve().parents[1]
 EXERCISE = REPO / "configs" / "exercise_5_4.yaml"
@@ -170,3 +172,40 @@ def test_pickled_plan_is_the_same_plan() -> None:
         )
     np.testing.assert_array_equal(back.gains.steps, plan.gains.steps)
     np.testing.assert_array_equal(back.gains.K_position, plan.gains.K_position)
+
+
+def test_gc_paused_restores_the_collector() -> None:
+    """gc_paused turns the cyclic collector off within and back to what it was after, error or not."""
+    assert gc.isenabled()
+    with gc_paused():
+        assert not gc.isenabled()
+    assert gc.isenabled()
+    with pytest.raises(KeyError), gc_paused():
+        raise KeyError("x")
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        with gc_paused():
+            pass
+        assert not gc.isenabled()  # it was off: it stays off
+    finally:
+        gc.enable()
+
+
+def test_validating_a_long_schedule_collects_rarely() -> None:
+    """Validating and planning 6000 events runs no full collection and few young ones (each 700
+    surviving objects would start one: urvel.scenario.bulk)."""
+    data = exercise_data(N)
+    counts = [0, 0, 0]
+
+    def count(phase: str, info: dict) -> None:
+        if phase == "start":
+            counts[info["generation"]] += 1
+
+    gc.collect()
+    gc.callbacks.append(count)
+    try:
+        build_plan(validate(data, str(EXERCISE)), str(EXERCISE), EXERCISE.parent)
+    finally:
+        gc.callbacks.remove(count)
+    assert counts[2] == 0 and counts[0] + counts[1] <= 3, counts

@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from urvel.scenario import Event
+from urvel.scenario.bulk import gc_paused
 
 
 class Switch(NamedTuple):
@@ -40,7 +41,8 @@ def switch_of(ev: Event, goal_names: list[str], dt_s: float) -> Switch:
 
 def switches(schedule: list[Event], goal_names: list[str], dt_s: float) -> tuple[Switch, ...]:
     """The schedule's switches in step order; stable: file order within a step."""
-    return tuple(sorted((switch_of(ev, goal_names, dt_s) for ev in schedule), key=itemgetter(0)))
+    with gc_paused():  # thousands of them: urvel.scenario.bulk
+        return tuple(sorted((switch_of(ev, goal_names, dt_s) for ev in schedule), key=itemgetter(0)))
 
 
 def as_rows(events: tuple[Switch, ...]) -> list[tuple]:
@@ -49,7 +51,8 @@ def as_rows(events: tuple[Switch, ...]) -> list[tuple]:
 
 
 def from_rows(rows: list[tuple]) -> tuple[Switch, ...]:
-    return tuple(map(Switch._make, rows))
+    with gc_paused():
+        return tuple(map(Switch._make, rows))
 
 
 class GainChanges(NamedTuple):

@@ -16,6 +16,7 @@ from pydantic import ValidationError
 
 from urvel import __version__
 from urvel.scenario.badinput import ScenarioError, blame_override, first_error, nonfinite
+from urvel.scenario.bulk import gc_paused
 from urvel.scenario.emitter import dump_yaml
 from urvel.scenario.models import Event, Scenario, Weights
 from urvel.scenario.targets import JointsTarget, MatrixTarget, PoseTarget, Rotation
@@ -46,7 +47,8 @@ def _checked(model: Any, data: dict, file: str) -> Any:
     if bad is not None:
         raise ScenarioError(file, *bad)
     try:
-        return model.model_validate(data)
+        with gc_paused():  # thousands of events: urvel.scenario.bulk
+            return model.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(file, *first_error(exc, data)) from None
 
@@ -137,6 +139,7 @@ def load(path: Path, overrides: Sequence[str] = ()) -> tuple[Scenario, dict]:
 
 def dump(scenario: Scenario) -> str:
     """The resolved scenario as YAML, every default filled in, with the urvel version."""
-    data = scenario.model_dump(mode="json", by_alias=True, exclude_none=True)
-    data["urvel_version"] = __version__
-    return dump_yaml(data)  # PyYAML's text, made without its Python representer (urvel.scenario.emitter)
+    with gc_paused():  # a mapping per event, alive while the text is made: urvel.scenario.bulk
+        data = scenario.model_dump(mode="json", by_alias=True, exclude_none=True)
+        data["urvel_version"] = __version__
+        return dump_yaml(data)  # PyYAML's text, made without its Python representer (urvel.scenario.emitter)

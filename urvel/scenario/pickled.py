@@ -14,6 +14,8 @@ from typing import Any, TypeVar
 
 from pydantic import BaseModel
 
+from urvel.scenario.bulk import gc_paused
+
 M = TypeVar("M", bound=BaseModel)
 Rows = tuple[list[tuple], list[set[str]]]
 
@@ -29,10 +31,11 @@ def from_rows(rows: Rows, cls: type[M]) -> list[M]:
     names = tuple(cls.model_fields)
     new, restore = cls.__new__, cls.__setstate__
     out = []
-    for row, given in zip(*rows, strict=True):
-        model = new(cls)
-        restore(model, _state(dict(zip(names, row, strict=True)), given))
-        out.append(model)
+    with gc_paused():  # urvel.scenario.bulk
+        for row, given in zip(*rows, strict=True):
+            model = new(cls)
+            restore(model, _state(dict(zip(names, row, strict=True)), given))
+            out.append(model)
     return out
 
 
