@@ -48,8 +48,9 @@ def _load_and_run(data: dict, out: Path, outputs: Outputs) -> float:
     return time.perf_counter() - t0
 
 
-def bench_events(tmp: Path, repeats: int = 3) -> dict:
-    """Seconds of validate + plan + run with the exercise's 6 events and with N_EVENTS, interleaved."""
+def bench_events(tmp: Path, repeats: int = 5) -> dict:
+    """Seconds of validate + plan + run with the exercise's 6 events and with N_EVENTS, interleaved
+    (the median of 5 each: the extra is ~0.1 s of a second's run, on a shared machine)."""
     few, many = exercise_data(), exercise_data(N_EVENTS)
     out: dict = {}
     for name, outputs in (("unrecorded", Outputs(mcap=False, rrd=False)), ("recorded", Outputs())):
