@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import invoke
+from helpers import invoke, urvel
+from processes import file_size_limit
 
 from urvel.analysis.figures import SIZES
 from urvel.plan import build_plan
@@ -170,3 +171,22 @@ def test_series_file_holds_the_named_columns_in_order(swept):
     assert files[len(stored) :] == ["bucket_steps", "dt_s", "v_max_rad_s", "goal_names", "tolerance_m",
                                      "tolerance_rad"]  # fmt: skip
     assert dtypes["reset"] == np.bool_ and dtypes["goal"] == np.int32 and dtypes["t_s"] == np.float64
+
+
+def test_a_report_that_cannot_write_is_one_line_and_keeps_the_old_figures(swept, tmp_path):
+    """`urvel report` on a full disk (a file size limit): exit 1, one `error:` line naming the file, and
+    every figure and report.md of the earlier build still there, byte for byte."""
+    copy = tmp_path / "copy"
+    shutil.copytree(swept, copy)
+    before = {p.name: p.read_bytes() for p in (copy / "figures").glob("*.png")}
+    report = (copy / "report.md").read_bytes()
+    limit = (copy / "sweep.csv").stat().st_size + 100  # sweep.csv fits; the first figure does not
+    assert min(len(b) for b in before.values()) > limit
+    proc = urvel("report", str(copy), "-q", cwd=tmp_path, preexec_fn=file_size_limit(limit))
+    assert proc.wait(timeout=300) == 1
+    err = proc.stderr.read()
+    assert (
+        err.count("\n") == 1 and err.startswith(f"error: {copy}/") and err.endswith(": File too large\n")
+    ), err
+    assert {p.name: p.read_bytes() for p in (copy / "figures").glob("*.png")} == before
+    assert (copy / "report.md").read_bytes() == report

@@ -2,7 +2,7 @@
 
 It writes sweep.csv (sweeps only), figures/*.png and report.md, and prints the study's table. Every
 file is written under a temp name and renamed; none depends on the clock, so a rebuild gives the same
-bytes.
+bytes. A write that fails (a full disk) is RunError, one line: each file is then the old one or the new.
 """
 
 from __future__ import annotations
@@ -11,19 +11,25 @@ from pathlib import Path
 
 from urvel.analysis.study import Study, load_study
 from urvel.atomic import write_text_atomic
+from urvel.errors import RunError
+from urvel.runs.folders import describe
 
 
 def build(folder: Path, table: bool = True) -> Study:
     """(Re)build sweep.csv (sweeps only), figures/*.png and report.md in ``folder``; print the table."""
-    from urvel.analysis.figures import make_figures
+    from urvel.analysis.figures import drop_stale, make_figures
     from urvel.analysis.markdown import markdown
     from urvel.analysis.table import csv_text, print_table
 
     study = load_study(folder)
-    if study.is_sweep:
-        write_text_atomic(folder / "sweep.csv", csv_text(study))
-    figures = make_figures(study, folder / "figures")
-    write_text_atomic(folder / "report.md", markdown(study, figures))
+    try:
+        if study.is_sweep:
+            write_text_atomic(folder / "sweep.csv", csv_text(study))
+        figures = make_figures(study, folder / "figures")
+        drop_stale(folder / "figures", figures)
+        write_text_atomic(folder / "report.md", markdown(study, figures))
+    except OSError as exc:  # a full disk, a read-only folder: one line (each file is whole or absent)
+        raise RunError(f"{exc.filename or folder}: cannot write: {describe(exc)}") from None
     if table:
         print_table(study)
     return study

@@ -1,7 +1,8 @@
 """The child writer (``python -m urvel.recorders.child IN_FD OUT_FD``): run.mcap and run.rrd of a batch.
 
 Requests (urvel.recorders.process): ``("open", plans, folders, mcap, rrd, viewer_url)``, then
-``("write", chunks)`` per chunk (answered only if it fails), then ``("close", plans, finals)`` or
+``("write", chunks)`` per chunk (answered only if it fails), then ``("close", plans, finals)`` (a plan
+None where it is the one opened) or
 ``("abort",)``; then the next batch's ``open``. Stop signals are the parent's to handle (it finishes
 the files through ``close``), so they are ignored here; end-of-file on IN_FD (the parent is gone) drops any unfinished file and exits.
 """
@@ -59,7 +60,8 @@ class Batch:
         recs, self.recs = self.recs, []
         for p, run_recs, final in zip(plans, recs, finals, strict=True):
             for r in run_recs:
-                r.plan = p
+                if p is not None:  # None: the plan it was opened with
+                    r.plan = p
                 r.close(final)
 
     def abort(self) -> None:

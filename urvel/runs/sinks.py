@@ -41,6 +41,7 @@ class Sinks:
 
     def __init__(self, plans: Sequence[Plan], runs: Sequence[RunFolder], outputs: Outputs, open_ended=False):
         self.runs = runs
+        self.opened = list(plans)
         self.summaries = [
             SummaryRecorder(p, r.tmp / "summary.json") for p, r in zip(plans, runs, strict=True)
         ]
@@ -124,7 +125,10 @@ class Sinks:
                 s.close(final)
                 results.append(s.result(final))
             if self.child is not None:
-                self._call("close", list(plans), list(finals))
+                # Only a plan that changed since open (a live session's) is sent again: unpickling a
+                # long schedule twice cost the child 50 ms.
+                changed = [p if p is not q else None for p, q in zip(plans, self.opened, strict=True)]
+                self._call("close", changed, list(finals))
                 process.release(self.child)
                 self.child = None
         except OSError as exc:

@@ -17,6 +17,7 @@ from urvel import control
 from urvel.control.user import LawFailed, State, UserController
 from urvel.plan import Plan, Switch
 from urvel.robots.kinematics import Kinematics
+from urvel.scenario.bulk import gc_paused
 
 
 @dataclass
@@ -41,9 +42,10 @@ class Stepper:
         kins = [Kinematics(p.robot) for p in plans]
         self.updates = [k.updater() for k in kins]
         self.switches: dict[int, list[tuple[int, Switch]]] = defaultdict(list)
-        for i, p in enumerate(plans):
-            for sw in p.events:
-                self.switches[sw.step].append((i, sw))
+        with gc_paused():  # a long schedule's thousands of entries (urvel.scenario.bulk)
+            for i, p in enumerate(plans):
+                for sw in p.events:
+                    self.switches[sw.step].append((i, sw))
         runs = self.runs = np.zeros(len(plans), control.run_dtype(plans[0].nv))
         for name in ("dt_s", "reset_gain_per_s", "v_max_rad_s", "q_lower", "q_upper", "q_reset", "lam"):
             runs[name] = [getattr(p, name) for p in plans]

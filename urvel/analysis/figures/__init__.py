@@ -25,15 +25,15 @@ from urvel.analysis.figures.tradeoff import tradeoff_figure
 if TYPE_CHECKING:
     from urvel.analysis.study import Study
 
-__all__ = ["SIZES", "make_figures"]
+__all__ = ["SIZES", "drop_stale", "make_figures"]
 
 
 @parallel  # each figure is rendered in a child process while the next is built
 def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
-    """Draw every figure into ``out``; returns (file, caption, one-line description) for report.md."""
+    """Draw every figure into ``out``; returns (file, caption, one-line description) for report.md.
+    Figures of an earlier build that this one does not draw are removed once every figure is written
+    (``drop_stale``), so that a failed build keeps the figures it had."""
     out.mkdir(parents=True, exist_ok=True)
-    for old in out.glob("*.png"):  # the figures folder is the report's own: drop figures of an earlier build
-        old.unlink()
     made: list[tuple[str, str, str]] = []
     if study.is_random:  # hundreds of samples: their statistics, not a line each
         return statistics_figures(study, out)
@@ -87,3 +87,11 @@ def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
         made.append(("metrics.png", "Metrics against the swept value",
                      "Each summary metric of each variant against its swept value."))  # fmt: skip
     return made
+
+
+def drop_stale(out: Path, made: list[tuple[str, str, str]]) -> None:
+    """Remove the PNGs in ``out`` that ``made`` does not list (the figures folder is the report's own)."""
+    keep = {name for name, _, _ in made}
+    for old in out.glob("*.png"):
+        if old.name not in keep:
+            old.unlink()
