@@ -1,8 +1,8 @@
 """The files of runs being stepped: each run's recorders, fed chunk by chunk.
 
 summary.json and series.npz fold each chunk in the loop's own thread, between two chunks: it costs
-their CPU only (about 2 µs a step). On a second thread it cost three times that, the loop and the
-writer taking turns on the GIL (measured, make bench). run.mcap and run.rrd are written by a child
+3.4 µs a step of wall time. On a second thread they cost 8.3 µs, the loop and the writer taking
+turns on the GIL (measured against the bare loop). run.mcap and run.rrd are written by a child
 process (urvel.recorders.process), to which a thread hands each chunk while the loop steps the next:
 it waits on the pipe, not on the GIL. At most one chunk is in flight, so memory stays flat and a
 write error surfaces a chunk later (as RunError, one line). ``close`` finishes every file of every
