@@ -3,17 +3,16 @@
 summary.json and series.npz fold each chunk in the loop's own thread, between two chunks: it costs
 3.4 µs a step of wall time. On a second thread they cost 8.3 µs, the loop and the writer taking
 turns on the GIL (measured against the bare loop). run.mcap and run.rrd are written by a child
-process (urvel.recorders.process), to which a thread hands each chunk while the loop steps the next:
-it waits on the pipe, not on the GIL. At most one chunk is in flight, so memory stays flat and a
-write error surfaces a chunk later (as RunError, one line). ``close`` finishes every file of every
-run; after any failure ``abort`` drops them all, and the run folder's temp sibling is removed
+process (urvel.recorders.process), fed by a thread of its own (urvel.runs.feed) while the loop steps
+on: the loop waits neither on the GIL nor on the child's uneven work. ``close`` finishes every file of
+every run; after any failure ``abort`` drops them all, and the run folder's temp sibling is removed
 (urvel.runs.folders).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from contextlib import suppress
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,8 +20,8 @@ from pathlib import Path
 from urvel.atomic import write_text_atomic
 from urvel.errors import RunError
 from urvel.plan import Plan
-from urvel.recorders import process
 from urvel.recorders.summary import SummaryRecorder
+from urvel.runs.feed import Feed
 from urvel.runs.folders import RunFolder, describe
 from urvel.streams import Chunk, Final
 
@@ -46,20 +45,20 @@ class Sinks:
             SummaryRecorder(p, r.tmp / "summary.json") for p, r in zip(plans, runs, strict=True)
         ]
         self.sinks: list[list] = []
-        self.child: process.WriterProcess | None = None
-        self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write")
-        self._writing: Future | None = None
+        self.feed: Feed | None = None  # the child writer of run.mcap and run.rrd
+        self._texts: Future | None = None  # its reply to "open": each plan's scenario.yaml
         from urvel.recorders.series import SeriesRecorder  # series.npz: the decimated curves for figures
 
         try:
             for p, r, s in zip(plans, runs, self.summaries, strict=True):
                 self.sinks.append([s, SeriesRecorder(p, r.tmp / "series.npz", open_ended=open_ended)])
             if outputs.mcap or outputs.rrd:
-                self.child = process.acquire()
+                self.feed = Feed(runs[0].shown)
                 request = ("open", list(plans), [r.tmp for r in runs], outputs.mcap, outputs.rrd)
                 # Answered once the child has its imports (started at launch: urvel.recorders.process),
-                # while the loop steps the first chunk.
-                self._writing = self._writer.submit(self._open, plans, (*request, outputs.rerun_viewer))
+                # while the loop steps the first chunks. The reply is each plan's scenario.yaml text,
+                # made there (a long schedule's dump is not the loop's work).
+                self._texts = self.feed.send(*request, outputs.rerun_viewer, then=self._scenario_texts)
         except OSError as exc:
             self.abort()
             shown = runs[min(len(self.sinks), len(runs) - 1)].shown
@@ -69,48 +68,25 @@ class Sinks:
             raise
 
     def write(self, chunks: Sequence[Chunk]) -> None:
-        """Fold one chunk per run into its summary and series; hand them to the child writer once it
-        has taken the previous ones."""
+        """Fold one chunk per run into its summary and series; queue them for the child writer."""
         try:
             for run_sinks, chunk in zip(self.sinks, chunks, strict=True):
                 for sink in run_sinks:
                     sink.write(chunk)
         except OSError as exc:  # a live session's series spool
             raise RunError(f"{self.runs[0].shown}: write failed: {describe(exc)}") from None
-        if self.child is not None:
-            self._wait()
-            self._writing = self._writer.submit(self._call, "write", list(chunks))
+        if self.feed is not None:
+            self.feed.write(chunks)
 
-    def _open(self, plans: Sequence[Plan], request: tuple) -> None:
-        """The child opens the files; its reply is each plan's scenario.yaml text, which it made for
-        them (a long schedule's dump takes a second: there, not in the loop's process)."""
-        texts = self._call(*request)
-        for p, text in zip(plans, texts, strict=True):
+    def _scenario_texts(self, texts) -> None:
+        for p, text in zip(self.opened, texts, strict=True):
             vars(p).setdefault("scenario_yaml", text)  # Plan.scenario_yaml is a cached_property
-
-    def _call(self, *request: object):
-        assert self.child is not None
-        try:
-            return self.child.call(*request)
-        except process.WriterDied as exc:
-            raise RunError(f"{self.runs[0].shown}: the writer process {exc}") from None
-        except RuntimeError as exc:  # not an OSError: named by the child (urvel.recorders.child)
-            raise RunError(f"{self.runs[0].shown}: write failed: {exc}") from None
-
-    def _wait(self) -> None:
-        if self._writing is not None:
-            try:
-                self._writing.result()
-            except OSError as exc:
-                raise RunError(f"{self.runs[0].shown}: write failed: {describe(exc)}") from None
-            finally:
-                self._writing = None
 
     def close(self, plans: Sequence[Plan], finals: Sequence[Final | None], wall_time_s: float) -> list[dict]:
         """Finish every file; ``plans``: the runs as they happened (a live session's schedule, its
         length). Returns each run's summary."""
-        self._wait()
-        self._writer.shutdown()
+        if self._texts is not None:  # the child works on meanwhile: its queue is waited for last
+            self._texts.result()
         results = []
         try:
             for p, r, run_sinks, s, final in zip(
@@ -124,26 +100,21 @@ class Sinks:
                 write_scenario(p, r.tmp / "scenario.yaml")
                 s.close(final)
                 results.append(s.result(final))
-            if self.child is not None:
-                # Only a plan that changed since open (a live session's) is sent again: unpickling a
-                # long schedule twice cost the child 50 ms.
-                changed = [p if p is not q else None for p, q in zip(plans, self.opened, strict=True)]
-                self._call("close", changed, list(finals))
-                process.release(self.child)
-                self.child = None
+            # Only a plan that changed since open (a live session's) is sent again: unpickling a long
+            # schedule twice cost a child 50 ms.
+            changed = [p if p is not q else None for p, q in zip(plans, self.opened, strict=True)]
+            if self.feed is not None:  # it worked through its queue meanwhile
+                self.feed.finish("close", changed, list(finals))
+                self.feed = None
         except OSError as exc:
             raise RunError(f"{self.runs[0].shown}: write failed: {describe(exc)}") from None
         return results
 
     def abort(self) -> None:
         """Close every writer's file; their temp folder is removed after (urvel.runs.folders)."""
-        with suppress(Exception):
-            self._wait()
-        if hasattr(self, "_writer"):
-            self._writer.shutdown()
-        if self.child is not None:
-            process.abort(self.child)
-            self.child = None
+        if self.feed is not None:
+            self.feed.abort()
+            self.feed = None
         for run_sinks in self.sinks:
             for sink in run_sinks:
                 with suppress(Exception):  # a second error (the same full disk) must not hide the first

@@ -1,0 +1,88 @@
+"""The child writer (urvel.recorders.process) fed by the loop: its requests queue on a thread of their
+own, which waits on the child's pipe while the loop steps on.
+
+Up to ``IN_FLIGHT_BYTES`` of chunks may wait in that queue. The child's work is uneven (the .rrd goes
+in batches of 10 000 steps: urvel.recorders.rerun), and with one chunk in flight the loop waited
+through each batch: a recorded exercise run took 1.56× the unrecorded one against 1.51× with 16 MiB
+(medians of 10, interleaved). The bound keeps memory flat however long the run. A request that failed is raised, as
+RunError (one line), at the loop's next chunk after the thread met it.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import suppress
+from pathlib import Path
+
+from urvel.errors import RunError
+from urvel.recorders import process
+from urvel.runs.folders import describe
+from urvel.streams import Chunk
+
+IN_FLIGHT_BYTES = 16 << 20
+
+
+class Feed:
+    """A child writer, for the batch whose first run folder is shown as ``shown``."""
+
+    def __init__(self, shown: Path, in_flight_bytes: int = IN_FLIGHT_BYTES):
+        self.shown, self.in_flight_bytes = shown, in_flight_bytes
+        self.child: process.WriterProcess | None = process.acquire()
+        self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write")
+        self._pending: deque[Future] = deque()
+
+    def send(self, *request: object, then: Callable[[object], None] | None = None) -> Future:
+        """Queue ``request``; ``then`` gets the child's reply, on the feed's thread. The future raises
+        RunError if the request failed."""
+        future = self._thread.submit(self._call, request, then)
+        self._pending.append(future)
+        return future
+
+    def write(self, chunks: Sequence[Chunk]) -> None:
+        """Queue one chunk per run; wait while more than IN_FLIGHT_BYTES of them are queued."""
+        self.send("write", list(chunks))
+        self.wait(max(1, self.in_flight_bytes // _nbytes(chunks)))
+
+    def wait(self, queued: int = 0) -> None:
+        """Wait until at most ``queued`` requests are left; raise the error of one that failed (as soon
+        as it has: those already done are looked at first)."""
+        while self._pending and (len(self._pending) > queued or self._pending[0].done()):
+            self._pending.popleft().result()
+
+    def finish(self, *request: object) -> None:
+        """Send the last request, wait for its reply, and keep the child for the next batch."""
+        self.send(*request)
+        self.wait()
+        self._thread.shutdown()
+        assert self.child is not None
+        process.release(self.child)
+        self.child = None
+
+    def abort(self) -> None:
+        """Have the child drop its files, then end it."""
+        while self._pending:
+            with suppress(Exception):  # a second error must not hide the first
+                self._pending.popleft().result()
+        self._thread.shutdown()
+        if self.child is not None:
+            process.abort(self.child)
+            self.child = None
+
+    def _call(self, request: tuple, then: Callable[[object], None] | None) -> None:
+        assert self.child is not None
+        try:
+            value = self.child.call(*request)
+        except process.WriterDied as exc:
+            raise RunError(f"{self.shown}: the writer process {exc}") from None
+        except OSError as exc:
+            raise RunError(f"{self.shown}: write failed: {describe(exc)}") from None
+        except RuntimeError as exc:  # not an OSError: named by the child (urvel.recorders.child)
+            raise RunError(f"{self.shown}: write failed: {exc}") from None
+        if then is not None:
+            then(value)
+
+
+def _nbytes(chunks: Sequence[Chunk]) -> int:
+    return sum(getattr(c, name).nbytes for c in chunks for name in Chunk.__dataclass_fields__)
