@@ -9,8 +9,10 @@ import time
 from itertools import islice
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 
+from urvel.errors import RunError
 from urvel.plan import build_plan
 from urvel.runs.feed import Feed, _nbytes
 from urvel.scenario import load
@@ -53,3 +55,25 @@ def test_a_stalled_child_holds_the_loop_at_the_in_flight_bound_and_loses_nothing
     with open(tmp_path / "run.mcap", "rb") as f:
         times = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=["/joint_states"])]
     assert len(times) == 12_000 and times == sorted(set(times))
+
+
+def test_a_hung_child_is_stopped_and_is_one_error_not_a_hung_run(tmp_path):
+    """A child that takes nothing (SIGSTOP) for stall_s: write() raises RunError, one line naming the
+    writer, within a few seconds; abort() then returns and the child is gone."""
+    plan = build_plan(load(EXERCISE)[0], str(EXERCISE), EXERCISE.parent)
+    chunks = list(islice(Simulator([plan]), 12))
+    feed = Feed(tmp_path, in_flight_bytes=2 * _nbytes(chunks[0]), stall_s=1.0)
+    feed.send("open", [plan], [tmp_path], True, True, None)
+    feed.wait()
+    assert feed.child is not None
+    child = feed.child.proc
+    os.kill(child.pid, signal.SIGSTOP)
+    t0 = time.monotonic()
+    with pytest.raises(RunError) as caught:
+        for c in chunks:
+            feed.write(c)
+    assert time.monotonic() - t0 < 10.0
+    message = str(caught.value)
+    assert "\n" not in message and "writer process took no request for 1 s" in message
+    feed.abort()
+    assert child.poll() is not None and time.monotonic() - t0 < 30.0

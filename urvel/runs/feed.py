@@ -5,7 +5,8 @@ Up to ``IN_FLIGHT_BYTES`` of chunks may wait in that queue. The child's work is 
 in batches of 10 000 steps: urvel.recorders.rerun), and with one chunk in flight the loop waited
 through each batch: a recorded exercise run took 1.56× the unrecorded one against 1.51× with 16 MiB
 (medians of 10, interleaved). The bound keeps memory flat however long the run. A request that failed is raised, as
-RunError (one line), at the loop's next chunk after the thread met it.
+RunError (one line), at the loop's next chunk after the thread met it; a child that takes no request for
+``STALL_S`` (hung, or stopped) is killed and is such an error too, so a run never waits for good.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
 from contextlib import suppress
 from pathlib import Path
 
@@ -22,13 +24,14 @@ from urvel.runs.folders import describe
 from urvel.streams import Chunk
 
 IN_FLIGHT_BYTES = 16 << 20
+STALL_S = 120.0  # the longest a request may wait: a chunk of 256 runs, or their close, takes seconds
 
 
 class Feed:
     """A child writer, for the batch whose first run folder is shown as ``shown``."""
 
-    def __init__(self, shown: Path, in_flight_bytes: int = IN_FLIGHT_BYTES):
-        self.shown, self.in_flight_bytes = shown, in_flight_bytes
+    def __init__(self, shown: Path, in_flight_bytes: int = IN_FLIGHT_BYTES, stall_s: float = STALL_S):
+        self.shown, self.in_flight_bytes, self.stall_s = shown, in_flight_bytes, stall_s
         self.child: process.WriterProcess | None = process.acquire()
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write")
         self._pending: deque[Future] = deque()
@@ -49,7 +52,17 @@ class Feed:
         """Wait until at most ``queued`` requests are left; raise the error of one that failed (as soon
         as it has: those already done are looked at first)."""
         while self._pending and (len(self._pending) > queued or self._pending[0].done()):
-            self._pending.popleft().result()
+            head = self._pending[0]
+            try:
+                head.result(timeout=self.stall_s)
+            except FutureTimeout:
+                self._stop_child()
+                raise RunError(
+                    f"{self.shown}: the writer process took no request for {self.stall_s:g} s and was stopped"
+                ) from None
+            finally:
+                if head.done():
+                    self._pending.popleft()
 
     def finish(self, *request: object) -> None:
         """Send the last request, wait for its reply, and keep the child for the next batch."""
@@ -61,7 +74,7 @@ class Feed:
         self.child = None
 
     def abort(self) -> None:
-        """Have the child drop its files, then end it."""
+        """Have the child drop its files, then end it (a stopped child's requests fail at once)."""
         while self._pending:
             with suppress(Exception):  # a second error must not hide the first
                 self._pending.popleft().result()
@@ -69,6 +82,11 @@ class Feed:
         if self.child is not None:
             process.abort(self.child)
             self.child = None
+
+    def _stop_child(self) -> None:
+        assert self.child is not None
+        self.child.healthy = False
+        self.child.proc.kill()  # its pipes close: the thread's request fails, and abort() ends it
 
     def _call(self, request: tuple, then: Callable[[object], None] | None) -> None:
         assert self.child is not None
