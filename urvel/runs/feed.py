@@ -4,9 +4,11 @@ own, which waits on the child's pipe while the loop steps on.
 Up to ``IN_FLIGHT_BYTES`` of chunks may wait in that queue. The child's work is uneven (the .rrd goes
 in batches of 10 000 steps: urvel.recorders.rerun), and with one chunk in flight the loop waited
 through each batch: a recorded exercise run took 1.56× the unrecorded one against 1.51× with 16 MiB
-(medians of 10, interleaved). The bound keeps memory flat however long the run. A request that failed is raised, as
-RunError (one line), at the loop's next chunk after the thread met it; a child that takes no request for
-``STALL_S`` (hung, or stopped) is killed and is such an error too, so a run never waits for good.
+(medians of 10, interleaved). The bound keeps memory flat however long the run.
+
+A request that failed is raised, as RunError (one line), at the loop's next chunk after the thread met
+it. A child that takes no request for ``STALL_S`` (hung, or stopped) is killed, and that is such an
+error too: a run never waits for good.
 """
 
 from __future__ import annotations
