@@ -92,6 +92,17 @@ def _node(r: random.Random, depth: int) -> Any:
     return {(_string(r) if r.random() < 0.8 else _scalar(r)): _node(r, depth + 1) for _ in range(n)}
 
 
+def _declined(data: Any, seed: int) -> bool:
+    """Whether the emitter declined ``data``; its text, and dump_yaml's, must be PyYAML's."""
+    expected = pyyaml_dump(data)
+    assert dump_yaml(data) == expected, f"seed {seed}"
+    try:
+        assert emit(data) == expected, f"seed {seed}"
+    except Unsupported:
+        return True
+    return False
+
+
 def test_random_documents_are_pyyaml_text() -> None:
     """Seeded random nested documents: the emitter's text is PyYAML's, or it declines and the dump is
     PyYAML's own; it declines only a minority."""
@@ -99,12 +110,7 @@ def test_random_documents_are_pyyaml_text() -> None:
     for seed in range(800):
         r = random.Random(seed)
         data = {_string(r): _node(r, 1) for _ in range(r.randint(0, 8))}
-        expected = pyyaml_dump(data)
-        try:
-            assert emit(data) == expected, f"seed {seed}"
-        except Unsupported:
-            declined += 1
-        assert dump_yaml(data) == expected, f"seed {seed}"
+        declined += _declined(data, seed)
     assert declined < 800 * 0.8  # most documents hold a string it declines; enough are its own
 
 
@@ -176,3 +182,54 @@ def test_flow_lines_break_as_pyyaml() -> None:
         text = emit(data)
         assert text == pyyaml_dump(data)
         assert re.search(r"^ +[0-9a-z]", text, re.MULTILINE)  # a flow line did break past the width
+
+
+SHORT = [s for s in AWKWARD if len(s) < 20 and "\n" not in s]  # strings the emitter writes in flow style
+
+
+def _long_list(r: random.Random) -> list:
+    """A list long enough to be made column by column: mappings of a few shapes (some repeated, a few
+    rare), values of any scalar (a column of one value, of zeros of both signs), now and then a container."""
+    shapes = [tuple(r.choice(["at", "lambda", "target", "reset", *SHORT]) for _ in range(r.randint(0, 4)))]
+    shapes += [tuple(dict.fromkeys(s)) for s in (("at", "lambda"), ("at", "target"), ("at", "weights"))]
+    if r.random() < 0.2:
+        shapes.append((1, "at") if r.random() < 0.5 else (True, "at"))  # 1 == True: keys equal, texts not
+    constant = r.choice([0.05, -0.0, 0.0, 1e-5, 2.5e17, "a: b", True])
+    out: list = []
+    for _ in range(r.randint(64, 400)):
+        keys = r.choice(shapes[:2]) if r.random() < 0.7 else r.choice(shapes)
+        row: dict = {}
+        for k in keys:
+            c = r.random()
+            if c < 0.02:
+                row[k] = [1.0, 2.0] if r.random() < 0.5 else {"p": [1.0]}
+            elif c < 0.025:
+                row[k] = _scalar(r)  # now and then one that the emitter declines
+            elif k == "lambda" and c < 0.6:
+                row[k] = constant
+            elif k == "at" and c < 0.8:
+                row[k] = round(r.uniform(0, 30), r.randint(0, 7))
+            else:
+                row[k] = r.choice([*SHORT, 0.0, -0.0, 1e16, float("nan"), float("-inf"), 7, None, False])
+        out.append(row)
+    if r.random() < 0.1:
+        out.append([1, 2, {"a": 1}] if r.random() < 0.5 else 3.0)  # not only mappings: item by item
+    return out
+
+
+def test_long_lists_of_mappings_are_pyyaml_text() -> None:
+    """Long lists of mappings (a schedule's, made column by column), of any shapes and scalars, in a
+    mapping, at the top, nested: the emitter's text is PyYAML's, or it declines; mostly its own."""
+    declined = 0
+    for seed in range(100):
+        r = random.Random(seed)
+        events = _long_list(r)
+        data = r.choice(
+            [
+                {"schedule": events},
+                {"a": {"b": events}},
+                {"s": [events, [dict(e) if type(e) is dict else e for e in events[:70]]]},
+            ]
+        )
+        declined += _declined(data, seed)
+    assert declined < 100 * 0.6

@@ -16,34 +16,24 @@ for a simple key), a container met twice (PyYAML writes an anchor), or a type ot
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Any
 
-import yaml
+from urvel.scenario.flow import (
+    BLOCK,
+    BLOCK_KEY,
+    CONTAINERS,
+    FLOW,
+    FLOW_KEY,
+    INDENT,
+    WIDTH,
+    Unsupported,
+    flow_bodies,
+    flow_body,
+    pyyaml_dump,
+    scalar,
+)
 
-WIDTH = 120  # yaml.dump's width: a flow collection breaks before an item past this column
-INDENT = 2
-_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml's emitter when present (the same text)
-_CONTAINERS = (dict, list)
-_BRACKETS = {dict: ("{", "}"), list: ("[", "]")}
-
-# contexts of a string: (flow, key); each is asked of PyYAML as a tiny document, its text cut out of it
-_BLOCK, _FLOW, _BLOCK_KEY, _FLOW_KEY = 0, 1, 2, 3
-_PROBES = {  # context: (document holding the string s, the text before it, the text after it)
-    _BLOCK: (lambda s: [s, []], "- ", "\n- []\n"),
-    _FLOW: (lambda s: [s], "[", "]\n"),
-    _BLOCK_KEY: (lambda s: {s: []}, "", ": []\n"),
-    _FLOW_KEY: (lambda s: {s: 0}, "{", ": 0}\n"),
-}
-
-
-class Unsupported(Exception):
-    """Data whose text this module does not restate: PyYAML writes the whole document."""
-
-
-def pyyaml_dump(data: Any) -> str:
-    """The reference: PyYAML's own text of ``data`` (the options scenario.yaml has always used)."""
-    return yaml.dump(data, Dumper=_DUMPER, sort_keys=False, default_flow_style=None, width=WIDTH)
+__all__ = ["Unsupported", "dump_yaml", "emit", "pyyaml_dump"]
 
 
 def emit(data: Any) -> str:
@@ -59,87 +49,6 @@ def dump_yaml(data: Any) -> str:
         return pyyaml_dump(data)
 
 
-@lru_cache(maxsize=4096)
-def _string(s: str, context: int) -> str | None:
-    """PyYAML's text of the string ``s`` in ``context``, or None if it spans lines or is a complex key."""
-    make, before, after = _PROBES[context]
-    text = pyyaml_dump(make(s))
-    if not (text.startswith(before) and text.endswith(after)):
-        return None
-    out = text[len(before) : len(text) - len(after)]
-    if not out or "\n" in out or out.startswith("? "):  # "? ": a complex key (multi-line, long)
-        return None
-    return out
-
-
-def _float(x: float) -> str:
-    """SafeRepresenter.represent_float: repr, lower case, '1e+17' as '1.0e+17', .inf, .nan."""
-    text = repr(x)
-    if "e" not in text and "n" not in text:  # the common case: digits and a point
-        return text
-    if x != x:
-        return ".nan"
-    if x in (float("inf"), float("-inf")):
-        return ".inf" if x > 0 else "-.inf"
-    text = text.lower()
-    return text.replace("e", ".0e", 1) if "." not in text else text
-
-
-def scalar(value: Any, context: int) -> str:
-    """A scalar's text in ``context``; Unsupported for anything that is not a plain scalar."""
-    kind = type(value)
-    if kind is float:
-        return _float(value)
-    if kind is str:
-        text = _string(value, context)
-        if text is None:
-            raise Unsupported(value)
-        return text
-    if kind is bool:
-        return "true" if value else "false"
-    if kind is int:
-        return str(value)
-    if value is None:
-        return "null"
-    raise Unsupported(kind)
-
-
-_FLOW_KEYS: dict[str, str] = {}  # a flow mapping's string keys, as written (a few field names)
-
-
-def _flow_key(k: Any) -> str:
-    text = scalar(k, _FLOW_KEY)
-    if type(k) is str and len(_FLOW_KEYS) < 4096:
-        _FLOW_KEYS[k] = text
-    return text
-
-
-def _flow_value(v: Any) -> str:
-    if type(v) is float:  # _float's common case inline: every number of a schedule comes here
-        text = repr(v)
-        return text if "e" not in text and "n" not in text else _float(v)
-    return scalar(v, _FLOW)
-
-
-def _flow_body(value: dict | list) -> str | None:
-    """A collection's items as one flow line (``a: 1, b: 2``), or None if one is a container."""
-    if not isinstance(value, dict):
-        if any(type(v) in _CONTAINERS for v in value):
-            return None
-        return ", ".join(map(_flow_value, value))
-    parts = []
-    for k, v in value.items():  # written out, not by calls per item: this runs for every event
-        kind = type(v)
-        if kind is dict or kind is list:
-            return None
-        text = repr(v) if kind is float else scalar(v, _FLOW)
-        if kind is float and ("e" in text or "n" in text):
-            text = _float(v)
-        key = _FLOW_KEYS.get(k) if type(k) is str else None
-        parts.append(f"{key or _flow_key(k)}: {text}")
-    return ", ".join(parts)
-
-
 class _Writer:
     """The emitter's state: the text so far, its column, and whether it ends in white space or indentation."""
 
@@ -151,7 +60,7 @@ class _Writer:
         self.seen: set[int] = set()  # containers already written (a second meeting would be an alias)
 
     def document(self, data: Any) -> str:
-        if type(data) not in _CONTAINERS:  # a bare scalar: PyYAML ends that document with '...'
+        if type(data) not in CONTAINERS:  # a bare scalar: PyYAML ends that document with '...'
             raise Unsupported(type(data))
         self.node(data, None, mapping_value=False)
         self.indent_to(0)
@@ -186,19 +95,23 @@ class _Writer:
     def node(self, value: Any, indent: int | None, mapping_value: bool) -> None:
         kind = type(value)
         if kind is not dict and kind is not list:
-            self.text(scalar(value, _BLOCK))
+            self.text(scalar(value, BLOCK))
             return
-        self.remember(value)
-        body = _flow_body(value)
+        self.remember([value])
+        self.container(value, flow_body(value), indent, mapping_value)
+
+    def container(self, value: dict | list, body: str | None, indent: int | None, mapping_value: bool):
+        """A collection (already remembered), in flow style if its ``body`` is a line of scalars."""
         if body is not None:
             self.flow(value, body, INDENT if indent is None else indent + INDENT)
         else:
             self.block(value, indent, mapping_value)
 
-    def remember(self, value: dict | list) -> None:
+    def remember(self, values: list) -> None:
+        """Note the containers ``values``; Unsupported if one was met before (PyYAML writes an alias)."""
         n = len(self.seen)
-        self.seen.add(id(value))
-        if len(self.seen) == n:
+        self.seen.update(map(id, values))
+        if len(self.seen) != n + len(values):
             raise Unsupported("a container met twice")
 
     def block(self, value: dict | list, indent: int | None, mapping_value: bool) -> None:
@@ -211,32 +124,32 @@ class _Writer:
     def block_mapping(self, value: dict, indent: int) -> None:
         for k, v in value.items():
             self.indent_to(indent)
-            self.text(scalar(k, _BLOCK_KEY), breakable=False)
+            self.text(scalar(k, BLOCK_KEY), breakable=False)
             self.indicator(":", False)
             self.node(v, indent, mapping_value=True)
 
     def block_sequence(self, value: list, indent: int) -> None:
-        dash = "\n" + " " * indent + "- "
-        for v in value:
-            kind = type(v)
-            if kind in _CONTAINERS and not self.indention:  # the schedule's events: one line each
-                self.remember(v)
-                body = _flow_body(v)
-                if body is not None and indent + 3 + len(body) <= WIDTH:
-                    opening, closing = _BRACKETS[kind]
-                    self.out.append(f"{dash}{opening}{body}{closing}")
-                    self.column, self.whitespace = indent + 4 + len(body), False
-                    continue
-                self.indent_to(indent)
-                self.indicator("-", True, indention=True)
-                if body is None:
-                    self.block(v, indent, mapping_value=False)
-                else:
-                    self.flow(v, body, indent + INDENT)
+        dash, room = "\n" + " " * indent + "- ", WIDTH - 3 - indent
+        bodies = flow_bodies(value)  # all at once, column by column: a schedule's thousands of events
+        self.remember([v for v in value if type(v) in CONTAINERS])
+        out = self.out
+        lines = [b for b in bodies if b is not None]
+        if not self.indention and len(lines) == len(value) and max(map(len, lines), default=room) <= room:
+            if set(map(type, value)) == {dict}:  # every item a line of its own, in flow style
+                out.append(f"{dash}{{" + f"}}{dash}{{".join(lines) + "}")
+                self.column, self.whitespace = indent + 4 + len(lines[-1]), False
+                return
+        for v, body in zip(value, bodies, strict=True):
+            if body is not None and len(body) <= room and not self.indention:  # an event: a line each
+                out.append(f"{dash}{{{body}}}" if type(v) is dict else f"{dash}[{body}]")
+                self.column, self.whitespace = indent + 4 + len(body), False
                 continue
             self.indent_to(indent)
             self.indicator("-", True, indention=True)
-            self.node(v, indent, mapping_value=False)
+            if type(v) in CONTAINERS:
+                self.container(v, body, indent, mapping_value=False)
+            else:
+                self.text(scalar(v, BLOCK))
 
     def flow(self, value: dict | list, body: str, indent: int) -> None:
         """A collection of scalars on one line, broken before an item past WIDTH."""
@@ -259,8 +172,8 @@ class _Writer:
             if self.column > WIDTH:
                 self.indent_to(indent)
             if is_dict:
-                self.text(scalar(item, _FLOW_KEY), breakable=False)
+                self.text(scalar(item, FLOW_KEY), breakable=False)
                 self.indicator(":", False)
-                self.text(scalar(value[item], _FLOW))
+                self.text(scalar(value[item], FLOW))
             else:
-                self.text(scalar(item, _FLOW))
+                self.text(scalar(item, FLOW))
