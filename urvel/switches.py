@@ -8,6 +8,7 @@ and it is pickled to the writer process as plain tuples.
 
 from __future__ import annotations
 
+from functools import partial
 from operator import itemgetter
 from typing import NamedTuple
 
@@ -51,8 +52,8 @@ def as_rows(events: tuple[Switch, ...]) -> list[tuple]:
 
 
 def from_rows(rows: list[tuple]) -> tuple[Switch, ...]:
-    with gc_paused():
-        return tuple(map(Switch._make, rows))
+    with gc_paused():  # tuple.__new__ made in C, not by Switch._make's Python
+        return tuple(map(partial(tuple.__new__, Switch), rows))
 
 
 class GainChanges(NamedTuple):

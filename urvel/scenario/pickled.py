@@ -2,22 +2,24 @@
 
 Every plan goes to the writer process pickled (urvel.recorders.process), and pickling each Event model
 of a long schedule costs ~6 µs (its state dict and fields set, built by Python code); a row of plain
-values costs a fraction of that. The rows keep what pydantic's own pickle protocol keeps
-(BaseModel.__getstate__ / __setstate__), so an unpickled model is the model that was pickled: its
-values, its fields set, nothing validated again. Only for models without extra or private attributes.
+values costs a fraction of that. The rows keep
+what pydantic's own pickle protocol keeps (BaseModel.__getstate__ / __setstate__), so an unpickled
+model is the model that was pickled: its values, its fields set, nothing validated again. The models are restored as pydantic's __setstate__ does, its four attributes set directly: a
+call of it per model cost twice as much. Only for models without extra or private attributes.
 """
 
 from __future__ import annotations
 
 from operator import itemgetter
-from typing import Any, TypeVar
+from typing import TypeVar
 
 from pydantic import BaseModel
 
 from urvel.scenario.bulk import gc_paused
 
 M = TypeVar("M", bound=BaseModel)
-Rows = tuple[list[tuple], list[set[str]]]
+Rows = tuple[list[tuple], list[set[str]]]  # each model's values, and the fields it was given
+_set = object.__setattr__  # as pydantic's own __setstate__ sets them (its _object_setattr)
 
 
 def as_rows(models: list[M], cls: type[M]) -> Rows:
@@ -28,21 +30,16 @@ def as_rows(models: list[M], cls: type[M]) -> Rows:
 
 def from_rows(rows: Rows, cls: type[M]) -> list[M]:
     """The models again, each restored from the state pydantic's own pickling would have kept."""
+    values, given = rows
     names = tuple(cls.model_fields)
-    new, restore = cls.__new__, cls.__setstate__
+    new = cls.__new__
     out = []
     with gc_paused():  # urvel.scenario.bulk
-        for row, given in zip(*rows, strict=True):
+        for row, fields_set in zip(values, given, strict=True):
             model = new(cls)
-            restore(model, _state(dict(zip(names, row, strict=True)), given))
+            _set(model, "__dict__", dict(zip(names, row, strict=True)))
+            _set(model, "__pydantic_fields_set__", fields_set)
+            _set(model, "__pydantic_extra__", None)
+            _set(model, "__pydantic_private__", None)
             out.append(model)
     return out
-
-
-def _state(values: dict[str, Any], given: set[str]) -> dict[str, Any]:
-    return {
-        "__dict__": values,
-        "__pydantic_extra__": None,
-        "__pydantic_fields_set__": given,
-        "__pydantic_private__": None,
-    }

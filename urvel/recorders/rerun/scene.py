@@ -185,24 +185,22 @@ def log_events(rec: rr.RecordingStream, plan: Plan) -> None:
     once its schedule is final: a live session's grows as it goes)."""
     from urvel.streams import t_ns
 
-    rows = []
-    for ev in plan.events:
-        what = []
-        if ev.goal is not None:
-            what.append(f"target → {plan.goal_names[ev.goal]}")
-        if ev.lam is not None:
-            what.append(f"λ = {ev.lam:g}")
-        if ev.K_position is not None:
-            what.append("weights changed")
-        if ev.reset is not None:
-            what.append(f"reset {'on' if ev.reset else 'off'}")
-        if ev.scale_limit is not None:
-            what.append(f"velocity limit: {'scale' if ev.scale_limit else 'clip'}")
-        rows.append((ev.step, ", ".join(what)))
-    if rows:
-        steps = np.array([s for s, _ in rows], dtype=np.int64)
-        rec.send_columns(
-            layout.EVENTS,
-            layout.time_columns(steps, t_ns(steps, plan.dt_s)),
-            rr.TextLog.columns(text=[text for _, text in rows], level=["INFO"] * len(rows)),
-        )
+    if not plan.events:
+        return
+    steps, goals, lams, K_positions, _, resets, scales = zip(*plan.events, strict=True)
+    targets = [f"target → {name}" for name in plan.goal_names]
+    # column by column (a schedule may hold thousands of switches), each a text or None where it is None
+    parts = (
+        [None if g is None else targets[g] for g in goals],
+        [None if lam is None else f"λ = {lam:g}" for lam in lams],
+        [None if K is None else "weights changed" for K in K_positions],
+        [None if r is None else "reset on" if r else "reset off" for r in resets],
+        [None if s is None else "velocity limit: scale" if s else "velocity limit: clip" for s in scales],
+    )
+    texts = [", ".join(filter(None, row)) for row in zip(*parts, strict=True)]
+    step = np.array(steps, dtype=np.int64)
+    rec.send_columns(
+        layout.EVENTS,
+        layout.time_columns(step, t_ns(step, plan.dt_s)),
+        rr.TextLog.columns(text=texts, level=["INFO"] * len(texts)),
+    )

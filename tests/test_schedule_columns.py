@@ -1,0 +1,90 @@
+"""A long, varied schedule made column by column gives what each event says: the .rrd's text log (a
+line per switch, at its step, naming what it sets), and the plan's switches."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from urvel.plan import Plan, build_plan
+from urvel.recorders.rerun.scene import log_events
+from urvel.scenario import validate
+
+SCENARIO = {
+    "name": "columns",
+    "simulation": {"duration": 10.0},
+    "targets": {"t1": {"joints": [0.3, -1.2, 1.5, -1.8, -1.5, 0.2]}, "t2": {"joints": [0, -1, 1, -1, -1, 0]}},
+    "singular": {"elbow": [0, "-pi/2", 0, "-pi/2", 0, 0]},
+}
+LAMBDAS = [0.0, -0.0, 0.05, 1e-05, 0.123456789, 10.0, 2.5e-07]
+
+
+def _event(r: random.Random) -> dict:
+    """An event at a random time that sets a random non-empty subset of what an event can set."""
+    event: dict = {"at": round(r.uniform(0, 9.9), r.randint(1, 5))}
+    while len(event) == 1:
+        if r.random() < 0.4:
+            event["target"] = r.choice(["t1", "t2", "elbow"])
+        if r.random() < 0.5:
+            event["lambda"] = r.choice(LAMBDAS)
+        if r.random() < 0.1:
+            event["weights"] = {"position": [r.uniform(0, 2)] * 3}
+        if r.random() < 0.2:
+            event["reset"] = r.random() < 0.5
+        if r.random() < 0.2:
+            event["velocity_limit"] = r.choice(["clip", "scale"])
+    return event
+
+
+def varied_plan(n: int, seed: int = 0) -> Plan:
+    r = random.Random(seed)
+    return build_plan(validate({**SCENARIO, "schedule": [_event(r) for _ in range(n)]}, "columns.yaml"))
+
+
+def test_event_log_names_what_each_switch_sets(tmp_path: Path) -> None:
+    """Read back from the .rrd, the schedule's log has a line per switch at its step, in the plan's order,
+    naming (in this order) its target, its λ as %g, a weights change, reset on/off, the velocity limit."""
+    plan = varied_plan(2000)
+    rec = rr.RecordingStream("urvel-test")
+    rec.save(tmp_path / "events.rrd")
+    log_events(rec, plan)
+    rec.flush()
+    rec.disconnect()
+    steps, texts = [], []
+    for chunk in rr.chunk.RrdReader(tmp_path / "events.rrd").stream():
+        if chunk.entity_path == "/events":
+            batch = chunk.to_record_batch()
+            steps += batch.column("step").to_pylist()
+            texts += [t[0] for t in batch.column("TextLog:text").to_pylist()]
+    assert steps == [sw.step for sw in plan.events]
+    assert len(texts) == len(plan.events)
+    for sw, text in zip(plan.events, texts, strict=True):
+        said = text.split(", ")
+        expected = []
+        if sw.goal is not None:
+            expected.append(f"target → {plan.goal_names[sw.goal]}")
+        if sw.lam is not None:
+            expected.append(f"λ = {sw.lam:g}")
+        if sw.K_position is not None:
+            expected.append("weights changed")
+        if sw.reset is not None:
+            expected.append("reset on" if sw.reset else "reset off")
+        if sw.scale_limit is not None:
+            expected.append(f"velocity limit: {'scale' if sw.scale_limit else 'clip'}")
+        assert said == expected
+    assert any(t.startswith("λ = -0") for t in texts) and any(t == "λ = 1e-05" for t in texts)
+
+
+def test_no_events_log_nothing(tmp_path: Path) -> None:
+    """A plan without a schedule logs no text line."""
+    plan = build_plan(validate(SCENARIO, "columns.yaml"))
+    rec = rr.RecordingStream("urvel-test")
+    rec.save(tmp_path / "none.rrd")
+    log_events(rec, plan)
+    rec.flush()
+    rec.disconnect()
+    assert not [c for c in rr.chunk.RrdReader(tmp_path / "none.rrd").stream() if c.entity_path == "/events"]
+    assert np.size(plan.events) == 0
