@@ -15,6 +15,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from urvel.plan import Plan
@@ -182,25 +183,30 @@ def _drawable(visual: Visual, urdf_path: Path | None) -> bool:
 
 def log_events(rec: rr.RecordingStream, plan: Plan) -> None:
     """The schedule's switches as a text log, at the step where each applies (logged when the run ends,
-    once its schedule is final: a live session's grows as it goes)."""
+    once its schedule is final: a live session's grows as it goes). Each line names what its switch sets,
+    in this order: target, λ, weights, reset, velocity limit."""
     from urvel.streams import t_ns
 
     if not plan.events:
         return
     steps, goals, lams, K_positions, _, resets, scales = zip(*plan.events, strict=True)
+    lam_words = {lam: f"λ = {lam:g}" for lam in set(lams) - {None} if lam}  # 0.0, -0.0: "0", "-0"
     targets = [f"target → {name}" for name in plan.goal_names]
-    # column by column (a schedule may hold thousands of switches), each a text or None where it is None
-    parts = (
+    words = (  # each column's word per switch, None where the column's value is None
         [None if g is None else targets[g] for g in goals],
-        [None if lam is None else f"λ = {lam:g}" for lam in lams],
+        [None if lam is None else lam_words[lam] if lam else f"λ = {lam:g}" for lam in lams],
         [None if K is None else "weights changed" for K in K_positions],
         [None if r is None else "reset on" if r else "reset off" for r in resets],
         [None if s is None else "velocity limit: scale" if s else "velocity limit: clip" for s in scales],
     )
-    texts = [", ".join(filter(None, row)) for row in zip(*parts, strict=True)]
+    texts = words[0]
+    for column in words[1:]:
+        if column.count(None) < len(column):  # a column that no switch sets is passed over
+            texts = [b if a is None else a if b is None else f"{a}, {b}" for a, b in zip(texts, column)]
     step = np.array(steps, dtype=np.int64)
     rec.send_columns(
         layout.EVENTS,
         layout.time_columns(step, t_ns(step, plan.dt_s)),
-        rr.TextLog.columns(text=texts, level=["INFO"] * len(texts)),
+        # as Arrow strings already: from a list, Rerun copies each string in Python first
+        rr.TextLog.columns(text=pa.array(texts, type=pa.utf8()), level=pa.array(["INFO"] * len(texts))),
     )
