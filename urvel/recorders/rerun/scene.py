@@ -202,7 +202,10 @@ def log_events(rec: rr.RecordingStream, plan: Plan) -> None:
     texts = words[0]
     for column in words[1:]:
         if column.count(None) < len(column):  # a column that no switch sets is passed over
-            texts = [b if a is None else a if b is None else f"{a}, {b}" for a, b in zip(texts, column)]
+            texts = [
+                b if a is None else a if b is None else f"{a}, {b}"
+                for a, b in zip(texts, column, strict=True)
+            ]
     step = np.array(steps, dtype=np.int64)
     rec.send_columns(
         layout.EVENTS,
