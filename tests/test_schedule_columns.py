@@ -88,3 +88,24 @@ def test_no_events_log_nothing(tmp_path: Path) -> None:
     rec.disconnect()
     assert not [c for c in rr.chunk.RrdReader(tmp_path / "none.rrd").stream() if c.entity_path == "/events"]
     assert np.size(plan.events) == 0
+
+
+def test_switches_are_what_each_event_says() -> None:
+    """Each switch, made column by column, is its event: step round(at / dt), the goal's index, λ, the
+    weights' gains, reset, scale for velocity_limit; in step order, file order within a step."""
+    plan = varied_plan(3000, seed=1)
+    schedule, dt = plan.scenario.schedule, plan.dt_s
+    order = sorted(range(len(schedule)), key=lambda i: round(schedule[i].at / dt))  # stable
+    assert len(plan.events) == len(schedule)
+    for i, sw in zip(order, plan.events, strict=True):
+        ev = schedule[i]
+        assert sw.step == round(ev.at / dt) and type(sw.step) is int
+        assert sw.goal == (None if ev.target is None else plan.goal_names.index(ev.target))
+        assert sw.lam == ev.lambda_ and sw.reset == ev.reset
+        assert sw.scale_limit == (None if ev.velocity_limit is None else ev.velocity_limit == "scale")
+        if ev.weights is None:
+            assert sw.K_position is None and sw.K_orientation is None
+        else:
+            np.testing.assert_array_equal(sw.K_position, ev.weights.K_position)
+            np.testing.assert_array_equal(sw.K_orientation, ev.weights.K_orientation)
+    assert len({sw.step for sw in plan.events}) < len(plan.events)  # some steps hold several events

@@ -9,7 +9,7 @@ and it is pickled to the writer process as plain tuples.
 from __future__ import annotations
 
 from functools import partial
-from operator import itemgetter
+from operator import attrgetter, itemgetter
 from typing import NamedTuple
 
 import numpy as np
@@ -33,17 +33,29 @@ class Switch(NamedTuple):
 
 def switch_of(ev: Event, goal_names: list[str], dt_s: float) -> Switch:
     """A schedule event as the loop applies it, at step round(at / dt)."""
-    weights, target, limit = ev.weights, ev.target, ev.velocity_limit
-    K = (weights.K_position, weights.K_orientation) if weights is not None else (None, None)
-    goal = goal_names.index(target) if target is not None else None
-    scale = None if limit is None else limit == "scale"
-    return Switch(round(ev.at / dt_s), goal, ev.lambda_, K[0], K[1], ev.reset, scale)
+    return switches([ev], goal_names, dt_s)[0]
+
+
+_FIELDS = attrgetter("at", "target", "lambda_", "weights", "reset", "velocity_limit")
 
 
 def switches(schedule: list[Event], goal_names: list[str], dt_s: float) -> tuple[Switch, ...]:
-    """The schedule's switches in step order; stable: file order within a step."""
+    """The schedule's switches in step order; stable: file order within a step. Made column by column
+    (a schedule may hold thousands of events): step = rint(at / dt), as round() (both halves to even)."""
+    if not schedule:
+        return ()
+    index: dict[str, int] = {}
+    for i, name in enumerate(goal_names):
+        index.setdefault(name, i)  # as goal_names.index: the first
     with gc_paused():  # thousands of them: urvel.scenario.bulk
-        return tuple(sorted((switch_of(ev, goal_names, dt_s) for ev in schedule), key=itemgetter(0)))
+        at, targets, lams, weights, resets, limits = zip(*map(_FIELDS, schedule), strict=True)
+        steps = np.rint(np.divide(at, dt_s)).astype(np.int64).tolist()
+        goals = [None if t is None else index[t] for t in targets]
+        gains = [(None, None) if w is None else (w.K_position, w.K_orientation) for w in weights]
+        K_position, K_orientation = zip(*gains, strict=True)
+        scales = [None if limit is None else limit == "scale" for limit in limits]
+        rows = zip(steps, goals, lams, K_position, K_orientation, resets, scales, strict=True)
+        return tuple(sorted(map(partial(tuple.__new__, Switch), rows), key=itemgetter(0)))
 
 
 def as_rows(events: tuple[Switch, ...]) -> list[tuple]:
