@@ -3,10 +3,12 @@ line per switch, at its step, naming what it sets), and the plan's switches."""
 
 from __future__ import annotations
 
+import pickle
 import random
 from pathlib import Path
 
 import numpy as np
+import pytest
 import rerun as rr
 
 from urvel.plan import Plan, build_plan
@@ -109,3 +111,24 @@ def test_switches_are_what_each_event_says() -> None:
             np.testing.assert_array_equal(sw.K_position, ev.weights.K_position)
             np.testing.assert_array_equal(sw.K_orientation, ev.weights.K_orientation)
     assert len({sw.step for sw in plan.events}) < len(plan.events)  # some steps hold several events
+
+
+def test_writer_copy_of_a_plan_leaves_its_scenario_pickled() -> None:
+    """A plan pickled (as to the writer process) comes back with its name, scenario.yaml text and
+    switches; its scenario is unpickled only when read, equal to the original, also after a second
+    pickling of the copy."""
+    plan = varied_plan(500, seed=2)
+    back = pickle.loads(pickle.dumps(plan, protocol=5))
+    assert back.name == plan.scenario.name and back.scenario_yaml == plan.scenario_yaml
+    assert [(s.step, s.goal, s.lam, s.reset) for s in back.events] == [
+        (s.step, s.goal, s.lam, s.reset) for s in plan.events
+    ]
+    assert "scenario" not in vars(back)  # nothing above read it
+    again = pickle.loads(pickle.dumps(back, protocol=5))  # pickled again, still unread
+    assert back.scenario == plan.scenario and "scenario" in vars(back)
+    assert again.scenario == plan.scenario
+    assert [e.model_fields_set for e in again.scenario.schedule] == [
+        e.model_fields_set for e in plan.scenario.schedule
+    ]
+    with pytest.raises(AttributeError, match="no attribute 'missing'"):
+        _ = back.missing

@@ -7,9 +7,11 @@ The simulation then reads only plain arrays.
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,15 +25,7 @@ from urvel.rotations import (
     matrix_from_rpy,
     quat_wxyz_from_matrix,
 )
-from urvel.scenario import (
-    JointsTarget,
-    MatrixTarget,
-    PoseTarget,
-    Rotation,
-    Scenario,
-    ScenarioError,
-    dump,
-)
+from urvel.scenario import JointsTarget, MatrixTarget, PoseTarget, Rotation, Scenario, ScenarioError, dump
 from urvel.scenario.damping import Strategy, strategy
 from urvel.switches import GainChanges, Switch, as_rows, from_rows, gain_changes, switch_of, switches
 
@@ -89,11 +83,31 @@ class Plan:
         """The weights in force from each weights event on (urvel.switches), found once per plan."""
         return gain_changes(self.events, self.K_position, self.K_orientation)
 
+    @cached_property
+    def name(self) -> str:
+        return self.scenario.name
+
     def __getstate__(self) -> dict:
-        return {**self.__dict__, "events": as_rows(self.events)}  # to the writer process: plain tuples
+        """To the writer process, which reads the scenario's name and text, not the scenario: they travel
+        made, the scenario pickled apart, unpickled where it is read (``__getattr__``; a long schedule's
+        Event models took the writer 50 ms to remake). The switches as plain tuples."""
+        state = {**self.__dict__, "events": as_rows(self.events), "name": self.name}
+        state["scenario_yaml"] = self.scenario_yaml
+        if self._PICKLED not in state:  # (else an unpickled plan's, never read)
+            state[self._PICKLED] = pickle.dumps(state.pop("scenario"), protocol=pickle.HIGHEST_PROTOCOL)
+        return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state, events=from_rows(state["events"]))
+
+    _PICKLED = "_scenario_pickle"  # an unpickled plan's scenario, until it is read
+
+    def __getattr__(self, attr: str) -> Any:
+        """Only for what the instance lacks: an unpickled plan's scenario, unpickled when first read."""
+        if attr != "scenario" or self._PICKLED not in self.__dict__:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {attr!r}")
+        scenario = self.__dict__["scenario"] = pickle.loads(self.__dict__.pop(self._PICKLED))
+        return scenario
 
 
 def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:
