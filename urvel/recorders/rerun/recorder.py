@@ -43,7 +43,7 @@ def recording_id(plan: Plan) -> str:
     scenario, so each gets its own.
     """
     digest = hashlib.sha256(plan.scenario_yaml.encode()).hexdigest()[:16]
-    return f"{plan.scenario.name}-{digest}"
+    return f"{plan.name}-{digest}"
 
 
 class RerunRecorder:
@@ -71,7 +71,7 @@ class RerunRecorder:
         else:
             sinks = (rr.FileSink(self._pipe.fifo), rr.GrpcSink(viewer_url))
             self.rec.set_sinks(*sinks, default_blueprint=blueprint)
-        self.rec.send_recording_name(plan.scenario.name)
+        self.rec.send_recording_name(plan.name)
         log_scene(self.rec, plan, self.chain)
 
     def write(self, c: Chunk) -> None:
