@@ -13,7 +13,7 @@ import rerun as rr
 
 from urvel.plan import Plan, build_plan
 from urvel.recorders.rerun.scene import log_events
-from urvel.scenario import validate
+from urvel.scenario import ScenarioError, validate
 
 SCENARIO = {
     "name": "columns",
@@ -132,3 +132,23 @@ def test_writer_copy_of_a_plan_leaves_its_scenario_pickled() -> None:
     ]
     with pytest.raises(AttributeError, match="no attribute 'missing'"):
         _ = back.missing
+
+
+def test_first_misfit_event_is_reported() -> None:
+    """Of events that aim at an unknown goal or fall beyond the last step, the first by index is the
+    error (its target before its time); the same wherever they sit in a long schedule."""
+    r = random.Random(3)
+    for _ in range(40):
+        events = [_event(r) for _ in range(300)]
+        bad = sorted(r.sample(range(300), r.randint(1, 3)))
+        for i in bad:
+            kind = r.choice(["target", "at", "both"])
+            if kind in ("target", "both"):
+                events[i]["target"] = "nowhere"
+            if kind in ("at", "both"):
+                events[i]["at"] = r.choice([10.0, 9.9995, 12.5])  # 9.9995 s is step 5000 of 5000
+        first = events[bad[0]]
+        key = "target" if first.get("target") == "nowhere" else "at"
+        with pytest.raises(ScenarioError) as info:
+            validate({**SCENARIO, "schedule": events}, "columns.yaml")
+        assert info.value.key == f"schedule.{bad[0]}.{key}", info.value

@@ -7,6 +7,7 @@ so the error still names the key the user wrote.
 
 from __future__ import annotations
 
+from operator import attrgetter
 from typing import Any, Literal
 
 import numpy as np
@@ -203,16 +204,7 @@ class Scenario(Strict):
             raise Located(("singular", sorted(both)[0]), "names must be unique across targets and singular")
         if not self.targets and not self.singular:
             raise Located(("targets",), "give at least one target (or a singular configuration to aim at)")
-        names = self.goal_names
-        goals, duration, dt, n_steps = set(names), self.simulation.duration, self.simulation.dt, self.n_steps
-        for i, event in enumerate(self.schedule):
-            if event.target is not None and event.target not in goals:
-                raise Located(
-                    ("schedule", i, "target"),
-                    f"unknown target {event.target[:100]!r} (known: {', '.join(names)})",
-                )
-            if event.at >= duration or round(event.at / dt) >= n_steps:
-                raise Located(("schedule", i, "at"), f"{event.at} s is beyond the duration {duration} s")
+        self._schedule_fits()
         initial = self.simulation.initial
         if isinstance(initial, str):
             ok = initial in self.singular or isinstance(self.targets.get(initial), JointsTarget)
@@ -223,6 +215,29 @@ class Scenario(Strict):
                     f"unknown configuration {initial[:100]!r} (known: {', '.join(known) or 'none'}; or give joint angles)",
                 )
         return self
+
+    def _schedule_fits(self) -> None:
+        """The first event (by index; its target before its time) that aims at an unknown goal or falls
+        beyond the last step, round(at / dt) ≥ n_steps, as a Located error; column by column."""
+        if not self.schedule:
+            return
+        names, duration = self.goal_names, self.simulation.duration
+        targets = list(map(attrgetter("target"), self.schedule))
+        unknown = set(targets) - set(names) - {None}
+        bad_target = min((i for i, t in enumerate(targets) if t in unknown), default=len(targets))
+        at = np.fromiter(map(attrgetter("at"), self.schedule), dtype=float, count=len(self.schedule))
+        late = np.flatnonzero((at >= duration) | (np.rint(at / self.simulation.dt) >= self.n_steps))
+        if bad_target < len(targets) and (not late.size or bad_target <= late[0]):
+            target = targets[bad_target]
+            raise Located(
+                ("schedule", bad_target, "target"),
+                f"unknown target {target[:100]!r} (known: {', '.join(names)})",
+            )
+        if late.size:
+            i = int(late[0])
+            raise Located(
+                ("schedule", i, "at"), f"{self.schedule[i].at} s is beyond the duration {duration} s"
+            )
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickled with its schedule as rows (urvel.scenario.pickled): a plan takes it to the writer process."""
