@@ -192,6 +192,36 @@ def test_gc_paused_restores_the_collector() -> None:
         gc.enable()
 
 
+class _Node:
+    """A container the collector tracks, that can hold itself (a reference cycle)."""
+
+    def __init__(self) -> None:
+        self.me: _Node | None = None
+
+
+def test_gc_paused_moves_what_it_made_to_the_oldest_generation() -> None:
+    """What is made within gc_paused is afterwards in the oldest generation, not walked by young
+    collections; a garbage cycle made there is still collected; frozen objects stay frozen."""
+    gc.collect()
+    with gc_paused():
+        kept = [_Node() for _ in range(2000)]
+        cycle = _Node()
+        cycle.me = cycle
+    ids = {id(n) for n in kept}
+    assert ids <= {id(o) for o in gc.get_objects(generation=2)}
+    assert not ids & {id(o) for o in (*gc.get_objects(generation=0), *gc.get_objects(generation=1))}
+    del cycle
+    assert gc.collect() >= 1  # the cycle (and its __dict__) found and freed
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        with gc_paused():
+            made = _Node()
+        assert gc.get_freeze_count() == frozen and made is not None  # the freeze was left as it was
+    finally:
+        gc.unfreeze()
+
+
 def test_validating_a_long_schedule_collects_rarely() -> None:
     """Validating and planning 6000 events runs no full collection and few young ones (each 700
     surviving objects would start one: urvel.scenario.bulk)."""
