@@ -117,6 +117,8 @@ numbers = st.one_of(
     st.integers(),
     st.just(10**400),
     st.just(-(10**400)),
+    st.just(int(sys.float_info.max) + 1),  # beyond the float range, yet it converts to float max
+    st.just(sys.float_info.max),  # finite, but two of them sum to more
     st.booleans(),
     st.builds(np.float64, st.floats()),
 )

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import re
 import sys
+from itertools import chain
 from typing import Any
 
 from pydantic import ValidationError
@@ -77,6 +78,7 @@ def first_error(exc: ValidationError, data: Any) -> tuple[str, str]:
 
 
 _OTHER = (str, bool, type(None))  # what a YAML file holds besides numbers and containers
+_FLOAT_MAX = sys.float_info.max
 
 
 def _plainly_finite(value: Any) -> bool:
@@ -86,12 +88,29 @@ def _plainly_finite(value: Any) -> bool:
     if kind is float:
         return math.isfinite(value)
     if kind is dict:
-        return all(map(_plainly_finite, value.values()))
+        return _all_finite(list(value.values()))
     if kind is list:
-        return all(map(_plainly_finite, value))
+        if value and set(map(type, value)) == {dict}:  # a schedule: its mappings' values all at once
+            return _all_finite(list(chain.from_iterable(map(dict.values, value))))
+        return _all_finite(value)
     if kind is int:
-        return -sys.float_info.max <= value <= sys.float_info.max
+        return -_FLOAT_MAX <= value <= _FLOAT_MAX
     return kind in _OTHER
+
+
+def _all_finite(values: list) -> bool:
+    """_plainly_finite of each value: the numbers checked together, the containers one by one."""
+    floats = [v for v in values if type(v) is float]
+    ints = [v for v in values if type(v) is int]
+    try:  # a sum of finite floats is finite, or it overflows (then the walk looks closer)
+        if floats and not math.isfinite(math.fsum(floats)):
+            return False
+    except (OverflowError, ValueError):  # fsum: an intermediate overflow; inf + -inf
+        return False
+    if ints and not (-_FLOAT_MAX <= min(ints) and max(ints) <= _FLOAT_MAX):
+        return False
+    rest = [v for v in values if type(v) is not float and type(v) is not int]
+    return all(map(_plainly_finite, rest))
 
 
 def nonfinite(data: Any) -> tuple[str, str] | None:
