@@ -41,16 +41,30 @@ def exercise_data(n_events: int | None = None) -> dict:
     return data
 
 
-def _load_and_run(data: dict, out: Path, outputs: Outputs) -> float:
-    t0 = time.perf_counter()
+def _writer_cpu_s() -> float:
+    """CPU seconds the idle child writer (urvel.recorders.process) has used so far: Linux's
+    /proc/PID/schedstat, in ns; 0 where there is none."""
+    from urvel.recorders import process
+
+    try:
+        with open(f"/proc/{process._idle[0].proc.pid}/schedstat") as f:
+            return int(f.read().split()[0]) / 1e9
+    except (IndexError, OSError):
+        return 0.0
+
+
+def _load_and_run(data: dict, out: Path, outputs: Outputs) -> tuple[float, float]:
+    """Wall seconds, and CPU seconds of this process and the child writer, of validate + plan + run."""
+    t0, c0, w0 = time.perf_counter(), time.process_time(), _writer_cpu_s()
     scenario = validate(data, str(EXERCISE))
     run_plans([build_plan(scenario, str(EXERCISE), EXERCISE.parent)], [out], outputs)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0 + _writer_cpu_s() - w0
 
 
 def bench_events(tmp: Path, repeats: int = 5) -> dict:
     """Seconds of validate + plan + run with the exercise's 6 events and with N_EVENTS, interleaved
-    (the median of 5 each: the extra is ~0.1 s of a second's run, on a shared machine)."""
+    (the median of 5 each: the extra is ~0.1 s of a second's run, on a shared machine); wall time, and
+    CPU time of both processes (steadier when the machine is busy)."""
     few, many = exercise_data(), exercise_data(N_EVENTS)
     out: dict = {}
     for name, outputs in (("unrecorded", Outputs(mcap=False, rrd=False)), ("recorded", Outputs())):
@@ -58,8 +72,9 @@ def bench_events(tmp: Path, repeats: int = 5) -> dict:
         for _ in range(repeats):
             base.append(_load_and_run(few, tmp / "ev_base", outputs))
             padded.append(_load_and_run(many, tmp / "ev_many", outputs))
-        b, p = statistics.median(base), statistics.median(padded)
-        out[name] = {"base_s": b, "events_s": p, "ratio": p / b}
+        b, p = (statistics.median(r[0] for r in rows) for rows in (base, padded))
+        cb, cp = (statistics.median(r[1] for r in rows) for rows in (base, padded))
+        out[name] = {"base_s": b, "events_s": p, "ratio": p / b, "cpu_base_s": cb, "cpu_events_s": cp}
     return out
 
 
