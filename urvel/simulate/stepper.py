@@ -66,17 +66,17 @@ class Stepper:
         run["goal_quat_wxyz"] = self.plans[i].goal_quat_wxyz[g]
 
     def _switch(self, i: int, sw: Switch) -> None:
-        run = self.runs[i]
+        runs = self.runs  # stored through a field's column, a view: a record made per store cost 2 µs
         if sw.goal is not None:
             self._set_goal(i, sw.goal)
         if sw.lam is not None:
-            run["lam"] = sw.lam
+            runs["lam"][i] = sw.lam
         if sw.K_position is not None:
-            run["K_position"], run["K_orientation"] = sw.K_position, sw.K_orientation
+            runs["K_position"][i], runs["K_orientation"][i] = sw.K_position, sw.K_orientation
         if sw.reset is not None:
-            run["reset"] = sw.reset
+            runs["reset"][i] = sw.reset
         if sw.scale_limit is not None:
-            run["scale_limit"] = sw.scale_limit
+            runs["scale_limit"][i] = sw.scale_limit
 
     def q_now(self) -> list[np.ndarray]:
         return [q.copy() for q in self.runs["q"]]
