@@ -40,8 +40,8 @@ class Batch:
     def __init__(self) -> None:
         self.recs: list[list] = []
 
-    def open(self, plans, folders, mcap, rrd, viewer_url) -> list[str]:
-        """Open the files; return each plan's scenario.yaml text (made here, off the loop's process)."""
+    def open(self, plans, folders, mcap, rrd, viewer_url) -> None:
+        """Open the files (each plan comes with its scenario.yaml text: urvel.plan.Plan.__getstate__)."""
         self.abort()
         try:
             for p, d in zip(plans, folders, strict=True):
@@ -49,7 +49,6 @@ class Batch:
         except BaseException:
             self.abort()
             raise
-        return [p.scenario_yaml for p in plans]
 
     def write(self, chunks) -> None:
         for recs, chunk in zip(self.recs, chunks, strict=True):

@@ -14,7 +14,7 @@ error too: a run never waits for good.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 from contextlib import suppress
@@ -38,12 +38,9 @@ class Feed:
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="urvel-write")
         self._pending: deque[Future] = deque()
 
-    def send(self, *request: object, then: Callable[[object], None] | None = None) -> Future:
-        """Queue ``request``; ``then`` gets the child's reply, on the feed's thread. The future raises
-        RunError if the request failed."""
-        future = self._thread.submit(self._call, request, then)
-        self._pending.append(future)
-        return future
+    def send(self, *request: object) -> None:
+        """Queue ``request``; if it fails, a later ``wait`` raises its RunError."""
+        self._pending.append(self._thread.submit(self._call, request))
 
     def write(self, chunks: Sequence[Chunk]) -> None:
         """Queue one chunk per run; wait while more than IN_FLIGHT_BYTES of them are queued."""
@@ -90,18 +87,16 @@ class Feed:
         self.child.healthy = False
         self.child.proc.kill()  # its pipes close: the thread's request fails, and abort() ends it
 
-    def _call(self, request: tuple, then: Callable[[object], None] | None) -> None:
+    def _call(self, request: tuple) -> None:
         assert self.child is not None
         try:
-            value = self.child.call(*request)
+            self.child.call(*request)
         except process.WriterDied as exc:
             raise RunError(f"{self.shown}: the writer process {exc}") from None
         except OSError as exc:
             raise RunError(f"{self.shown}: write failed: {describe(exc)}") from None
         except RuntimeError as exc:  # not an OSError: named by the child (urvel.recorders.child)
             raise RunError(f"{self.shown}: write failed: {exc}") from None
-        if then is not None:
-            then(value)
 
 
 def _nbytes(chunks: Sequence[Chunk]) -> int:

@@ -12,7 +12,6 @@ every run; after any failure ``abort`` drops them all, and the run folder's temp
 from __future__ import annotations
 
 from collections.abc import Sequence
-from concurrent.futures import Future
 from contextlib import suppress
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,7 +45,6 @@ class Sinks:
         ]
         self.sinks: list[list] = []
         self.feed: Feed | None = None  # the child writer of run.mcap and run.rrd
-        self._texts: Future | None = None  # its reply to "open": each plan's scenario.yaml
         from urvel.recorders.series import SeriesRecorder  # series.npz: the decimated curves for figures
 
         try:
@@ -55,10 +53,9 @@ class Sinks:
             if outputs.mcap or outputs.rrd:
                 self.feed = Feed(runs[0].shown)
                 request = ("open", list(plans), [r.tmp for r in runs], outputs.mcap, outputs.rrd)
-                # Answered once the child has its imports (started at launch: urvel.recorders.process),
-                # while the loop steps the first chunks. The reply is each plan's scenario.yaml text,
-                # made there (a long schedule's dump is not the loop's work).
-                self._texts = self.feed.send(*request, outputs.rerun_viewer, then=self._scenario_texts)
+                # Taken once the child has its imports (started at launch: urvel.recorders.process),
+                # while the loop steps the first chunks; the plans are pickled on the feed's thread.
+                self.feed.send(*request, outputs.rerun_viewer)
         except OSError as exc:
             self.abort()
             shown = runs[min(len(self.sinks), len(runs) - 1)].shown
@@ -78,16 +75,10 @@ class Sinks:
         if self.feed is not None:
             self.feed.write(chunks)
 
-    def _scenario_texts(self, texts) -> None:
-        for p, text in zip(self.opened, texts, strict=True):
-            vars(p).setdefault("scenario_yaml", text)  # Plan.scenario_yaml is a cached_property
-
     def close(self, plans: Sequence[Plan], finals: Sequence[Final | None], wall_time_s: float) -> list[dict]:
         """Finish every file; ``plans``: the runs as they happened (a live session's schedule, its
         length). Returns each run's summary."""
-        if self._texts is not None:  # the child works on meanwhile: its queue is waited for last
-            self._texts.result()
-        results = []
+        results = []  # the child works through its queue meanwhile: it is waited for last
         try:
             for p, r, run_sinks, s, final in zip(
                 plans, self.runs, self.sinks, self.summaries, finals, strict=True
