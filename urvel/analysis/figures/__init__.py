@@ -9,6 +9,8 @@ the panels go, measured once from the text around them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -18,9 +20,10 @@ from urvel.analysis.figures.base import SIZES, series_runs
 from urvel.analysis.figures.lab import joints_figure
 from urvel.analysis.figures.metric_panels import metric_figure
 from urvel.analysis.figures.parallel import parallel
+from urvel.analysis.figures.parallel import run as render
 from urvel.analysis.figures.statistics import statistics_figures
 from urvel.analysis.figures.time_series import limit_line, time_figure, tolerance_lines
-from urvel.analysis.figures.tradeoff import tradeoff_figure
+from urvel.analysis.figures.tradeoff import TRADEOFF, curves, tradeoff_figure
 
 if TYPE_CHECKING:
     from urvel.analysis.study import Study
@@ -28,7 +31,13 @@ if TYPE_CHECKING:
 __all__ = ["SIZES", "drop_stale", "make_figures"]
 
 
-@parallel  # each figure is rendered in a child process while the next is built
+# Relative render cost of each figure (make bench: CPU seconds of a 32-variant λ sweep's figures). The
+# children get the costliest first, so that the last to end is a short one (longest job first).
+COST = {"metrics.png": 2.0, "errors.png": 1.3, "tradeoff.png": 1.1, "joint_speed.png": 1.1,
+        "manipulability.png": 0.9, "sigma_min.png": 0.6, "damping.png": 0.6}  # fmt: skip
+
+
+@parallel  # each figure is built and rendered in a child process (up to one per core)
 def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
     """Draw every figure into ``out``; returns (file, caption, one-line description) for report.md.
     Figures of an earlier build that this one does not draw are removed once every figure is written
@@ -39,7 +48,9 @@ def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
         return statistics_figures(study, out)
     if not series_runs(study):
         return made
-    time_figure(
+    jobs: dict[str, Callable[[], object]] = {}  # file -> what draws and saves it
+    jobs["errors.png"] = partial(
+        time_figure,
         study,
         "errors.png",
         [("position_error_m", "‖e_pos‖ [m]", True), ("orientation_error_rad", "θ = ‖e_ori‖ [rad]", True)],
@@ -49,7 +60,8 @@ def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
     made.append(("errors.png", "Position and orientation error",
                  "‖t_d − t‖ and the rotation angle θ against time (log scale; dashed: the tolerance). "
                  "Dotted lines: a new target; grey: reset."))  # fmt: skip
-    time_figure(
+    jobs["joint_speed.png"] = partial(
+        time_figure,
         study,
         "joint_speed.png",
         [
@@ -62,7 +74,8 @@ def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
     made.append(("joint_speed.png", "Joint speed",
                  "Top: the largest joint speed after the velocity limit (dashed). Bottom: the largest "
                  "command before the limit, log scale."))  # fmt: skip
-    time_figure(
+    jobs["manipulability.png"] = partial(
+        time_figure,
         study,
         "manipulability.png",
         [("w_position", "w_position = √det(J_p J_pᵀ)", None), ("w_orientation", "w_orientation = √det(J_o J_oᵀ)", None)],
@@ -72,20 +85,25 @@ def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
                  "The exercise's two gauges: translational and rotational manipulability against time "
                  "(per point: the minimum over its samples). Dash-dotted lines: a schedule event sets "
                  "new gains (named)."))  # fmt: skip
-    time_figure(study, "sigma_min.png", [("sigma_min", "σ_min of J", True)], out)
+    jobs["sigma_min.png"] = partial(
+        time_figure, study, "sigma_min.png", [("sigma_min", "σ_min of J", True)], out
+    )
     made.append(("sigma_min.png", "Smallest singular value",
                  "σ_min of J against time (log scale): how close the arm comes to a singular configuration."))  # fmt: skip
     if any(np.ptp(s["lam"]) > 0 for _, s, _ in series_runs(study)):
-        time_figure(study, "damping.png", [("lam", "λ_k", False)], out)
+        jobs["damping.png"] = partial(time_figure, study, "damping.png", [("lam", "λ_k", False)], out)
         made.append(("damping.png", "Damping", "λ_k against time (per point: the largest over its samples)."))
     if not study.is_sweep and (lab := joints_figure(study, out)) is not None:
         made.append(lab)
-    if study.is_sweep and (trade := tradeoff_figure(study, out)) is not None:
-        made.append(trade)
+    if study.is_sweep and curves(study):
+        jobs["tradeoff.png"] = partial(tradeoff_figure, study, out)
+        made.append(TRADEOFF)
     if study.is_sweep:
-        metric_figure(study, out)
+        jobs["metrics.png"] = partial(metric_figure, study, out)
         made.append(("metrics.png", "Metrics against the swept value",
                      "Each summary metric of each variant against its swept value."))  # fmt: skip
+    for name in sorted(jobs, key=lambda n: -COST.get(n, 1.0)):
+        render(jobs[name], out / name)
     return made
 
 

@@ -4,15 +4,19 @@ Rendering (matplotlib's text layout, constrained layout, Agg, PNG) is nearly all
 and one process does it one figure at a time: a 32-variant report spent ~12 s of CPU in it, the same as
 simulating the sweep (make bench). Inside ``parallel`` (make_figures), ``run`` forks a child that
 renders and writes one PNG, up to one child per core; the figure's pixels are the same, as the child
-runs the same code on a copy of the same figure. The scope's end waits for every child; a child's
-failure is raised here (an OSError keeps its errno), and on any exception the children still running
-are killed and their temp files dropped (urvel.atomic). Outside the scope, ``run`` renders in place.
+runs the same code on a copy of the same figure. ``render`` may also build the figure (make_figures
+hands whole figures to the children, the costliest first): inside a child, ``run`` renders in place.
+When every slot is taken, ``run`` waits for whichever child ends first (its error pipe closes). The
+scope's end waits for every child; a child's failure is raised here (an OSError keeps its errno), and
+on any exception the children still running are killed and their temp files dropped (urvel.atomic).
+Outside the scope, ``run`` renders in place.
 """
 
 from __future__ import annotations
 
 import functools
 import os
+import select
 import signal
 from collections.abc import Callable
 from pathlib import Path
@@ -61,15 +65,16 @@ def parallel(fn: F) -> F:
 
 def run(render: Callable[[], None], path: Path) -> None:
     """``render()`` writes ``path``: in a child inside the ``parallel`` scope, else here."""
+    global _children
     if _children is None:
         render()
         return
     while len(_children) >= _slots():
-        _reap(_children.pop(0))
+        _reap(_children.pop(_first_ended(_children)))
     read_fd, write_fd = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: render, report any error through the pipe, and leave without cleanup
-        code = 0
+        code, _children = 0, None  # a figure built here is rendered here
         try:
             os.close(read_fd)
             render()
@@ -80,6 +85,12 @@ def run(render: Callable[[], None], path: Path) -> None:
         os._exit(code)
     os.close(write_fd)
     _children.append((pid, read_fd, path))
+
+
+def _first_ended(children: list[tuple[int, int, Path]]) -> int:
+    """The index of a child that has ended or is ending (its pipe is at its end, or holds its error)."""
+    ready, _, _ = select.select([fd for _, fd, _ in children], [], [])
+    return next(i for i, (_, fd, _) in enumerate(children) if fd in ready)
 
 
 def _message(exc: BaseException) -> str:

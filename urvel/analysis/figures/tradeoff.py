@@ -53,8 +53,15 @@ def smallest_within(points: list[tuple[float, float, float]], limit_rad_s: float
     return next((i for i, (_, _, u) in enumerate(points) if u <= limit_rad_s), None)
 
 
+TRADEOFF = ("tradeoff.png", "Trade-off over λ near the singular configuration",
+            "One point per λ, for the segment into each singular configuration: the position error left "
+            "at its end against the peak command max_i |u_i| it asked for (before the limit; log-log). "
+            "Ringed: the smallest λ whose command stays under the limit (dashed) on every joint.")  # fmt: skip
+
+
 def tradeoff_figure(study: Study, out: Path) -> tuple[str, str, str] | None:
-    """Draw tradeoff.png (one curve per singular target driven into); None when there is nothing to draw."""
+    """Draw tradeoff.png (one curve per singular target driven into); None when there is nothing to draw
+    (``curves`` is empty), else its entry for report.md (``TRADEOFF``)."""
     found = curves(study)
     if not found:
         return None
@@ -85,7 +92,4 @@ def tradeoff_figure(study: Study, out: Path) -> tuple[str, str, str] | None:
     if len(found) > 1:
         ax.legend(fontsize=8)
     save(fig, out / "tradeoff.png")
-    return ("tradeoff.png", "Trade-off over λ near the singular configuration",
-            "One point per λ, for the segment into each singular configuration: the position error left "
-            "at its end against the peak command max_i |u_i| it asked for (before the limit; log-log). "
-            "Ringed: the smallest λ whose command stays under the limit (dashed) on every joint.")  # fmt: skip
+    return TRADEOFF
