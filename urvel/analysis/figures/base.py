@@ -154,6 +154,9 @@ def save(fig, path: Path) -> Path:
 
     Inside make_figures it is rendered in a child process while the next figure is built
     (urvel.analysis.figures.parallel); the file is complete once make_figures returns."""
+    from urvel.analysis.figures.ticks import plain_log_labels
+
+    plain_log_labels(fig)
     render(functools.partial(_write_png, fig, path), path)
     plt().close(fig)
     return path
