@@ -63,7 +63,7 @@ def parallel(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def run(render: Callable[[], None], path: Path) -> None:
+def run(render: Callable[[], object], path: Path) -> None:
     """``render()`` writes ``path``: in a child inside the ``parallel`` scope, else here."""
     global _children
     if _children is None:
