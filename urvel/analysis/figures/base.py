@@ -49,7 +49,11 @@ def plt():
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as pyplot
+    from PIL import Image  # a matplotlib dependency
 
+    import urvel.analysis.figures.ticks  # noqa: F401 - here, not in each figure's child process
+
+    Image.preinit()  # PIL's image plugins (PNG among them) once, not in each child as it saves
     pyplot.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "axes.titlesize": 10})
     return pyplot
 
@@ -72,7 +76,6 @@ def _first_figure() -> None:
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
-        from PIL import Image  # noqa: F401 - imported here, used by _write_png
 
         plt()
         fig = Figure(figsize=(2, 2), dpi=DPI)
@@ -87,10 +90,10 @@ def _first_figure() -> None:
 
 def colors(n: int) -> list:
     """n colours: tab10 for up to 10 variants, else evenly along viridis."""
-    p = plt()
+    p = plt()  # one look-up of the colour map for all n (each get_cmap is a fresh copy, built on first use)
     if n <= 10:
-        return [p.get_cmap("tab10")(i) for i in range(n)]
-    return [p.get_cmap("viridis")(0.92 * i / max(n - 1, 1)) for i in range(n)]
+        return [tuple(c) for c in p.get_cmap("tab10")(np.arange(n)).tolist()]
+    return [tuple(c) for c in p.get_cmap("viridis")(0.92 * np.arange(n) / max(n - 1, 1)).tolist()]
 
 
 def numeric_axis(study: Study) -> np.ndarray | None:
@@ -154,9 +157,9 @@ def save(fig, path: Path) -> Path:
 
     Inside make_figures it is rendered in a child process while the next figure is built
     (urvel.analysis.figures.parallel); the file is complete once make_figures returns."""
-    from urvel.analysis.figures.ticks import plain_log_labels
+    from urvel.analysis.figures.ticks import lean_log_axes
 
-    plain_log_labels(fig)
+    lean_log_axes(fig)
     render(functools.partial(_write_png, fig, path), path)
     plt().close(fig)
     return path
