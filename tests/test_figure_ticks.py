@@ -107,3 +107,30 @@ def test_sweep_figures_log_axes_are_labelled_without_mathtext():
     labels = [t.get_text() for ax in (a, b) for axis in (ax.xaxis, ax.yaxis) for t in axis.get_ticklabels()]
     assert labels and not [s for s in labels if "$" in s]
     base.plt().close(fig)
+
+
+def test_unlabelled_minor_ticks_drawn_as_one_line_of_marks_are_the_same_pixels():
+    """Log axes whose minor ticks have no labels (x and y, over many decades) draw the same pixels when
+    lean_log_axes draws those ticks as one line of marks, and no minor tick object is built."""
+    base.plt()
+    from urvel.analysis.figures.ticks import _marks_of_minor_ticks, lean_log_axes
+
+    def draw(lean: bool):
+        fig, (ax,) = base.figure("tradeoff.png", 1)
+        ax.loglog([2e-3, 5e4], [3e-7, 0.2], "o-")
+        ax.set_ylabel("error [m]")
+        if lean:
+            for axis in (ax.xaxis, ax.yaxis):  # matplotlib's own labels, for a like-for-like comparison
+                assert _marks_of_minor_ticks(axis) is not None
+            lean_log_axes(fig)
+            for axis in (ax.xaxis, ax.yaxis):
+                axis.major.formatter.__class__ = type(axis.major.formatter).__mro__[1]
+        fig.canvas.draw()
+        minor = len(ax.xaxis.minorTicks) + len(ax.yaxis.minorTicks)
+        out = np.asarray(fig.canvas.buffer_rgba()).copy()
+        base.plt().close(fig)
+        return out, minor
+
+    (lean, n_lean), (full, n_full) = draw(True), draw(False)
+    assert np.array_equal(lean, full)
+    assert n_full > 20 and n_lean <= 2  # the template tick of each axis only

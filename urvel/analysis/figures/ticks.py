@@ -14,6 +14,11 @@ the ticks of a figure. ``InViewLogLocator`` gives only those within the view, wi
 its span in log coordinates (matplotlib keeps those within 1e-10 of it), so the same ticks are drawn.
 A log formatter reads the view, not the ticks, so the labels are the same too.
 
+Minor ticks without labels (every log axis over more than a decade or so): ``MinorMarks`` draws their
+marks as one line of markers, the marker of matplotlib's own minor tick (its size, width, colour,
+direction and transform), at the locations matplotlib would draw, right after the axis (the axis
+draws its ticks in its own z-order): the same pixels, without a tick object per mark.
+
 Imported by ``base.save`` only, once matplotlib is.
 """
 
@@ -22,9 +27,11 @@ from __future__ import annotations
 import re
 
 import numpy as np
-from matplotlib.ticker import LogFormatter, LogFormatterSciNotation, LogLocator, NullFormatter
+from matplotlib.lines import Line2D
+from matplotlib.ticker import LogFormatter, LogFormatterSciNotation, LogLocator, NullFormatter, NullLocator
 
 MARGIN = 1e-3  # of the view's span, in the axis' log coordinates
+CLOSE = 1e-10  # matplotlib draws a tick within this share of the view's span beyond it (Axis._update_ticks)
 
 _MATH = re.compile(r"\$\\mathdefault\{([^$]*)\}\$")
 _SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
@@ -65,9 +72,34 @@ class InViewLogLocator(LogLocator):
         return locs[(t >= lo - margin) & (t <= hi + margin)]
 
 
+def _marks_of_minor_ticks(axis) -> Line2D | None:
+    """One line of markers drawing ``axis``' minor ticks as matplotlib would, or None if they have
+    labels, grid lines or marks on the other side (then they stay ticks)."""
+    locs = axis.get_minorticklocs()  # without those on a major tick, as matplotlib's
+    if not len(locs):
+        return None
+    tick = axis.get_minor_ticks(1)[0]  # the template: the axis' minor tick parameters applied
+    if tick.gridline.get_visible() or tick.tick2line.get_visible() or tick.label2.get_visible():
+        return None
+    if tick.label1.get_visible() and any(axis.minor.formatter.format_ticks(locs)):
+        return None
+    t = axis.get_transform()
+    lo, hi = sorted(t.transform(axis.get_view_interval()))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        at = t.transform(locs)
+    locs = locs[(at >= lo - CLOSE * (hi - lo)) & (at <= hi + CLOSE * (hi - lo))]
+    zeros = np.zeros(len(locs))
+    xy = (zeros, locs) if axis.axis_name == "y" else (locs, zeros)
+    marks = Line2D(*xy)
+    marks.update_from(tick.tick1line)
+    marks.set(transform=tick.tick1line.get_transform(), clip_on=False, visible=tick.tick1line.get_visible())
+    marks.set_zorder(np.nextafter(axis.get_zorder(), np.inf))  # drawn right after the axis
+    return marks
+
+
 def lean_log_axes(fig) -> None:
-    """Every log axis of ``fig``: labels in plain text (``plain``), and only its ticks in view; symlog
-    axes get the plain labels."""
+    """Every log axis of ``fig``: labels in plain text (``plain``), only its ticks in view, and its
+    unlabelled minor ticks as one line of marks; symlog axes get the plain labels."""
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
             for part in (axis.major, axis.minor):
@@ -76,3 +108,10 @@ def lean_log_axes(fig) -> None:
                 log_labels = isinstance(part.formatter, (LogFormatter, NullFormatter))
                 if type(part.locator) is LogLocator and log_labels and axis.get_scale() == "log":
                     part.locator.__class__ = InViewLogLocator
+            shared = (ax.get_shared_x_axes() if axis is ax.xaxis else ax.get_shared_y_axes()).get_siblings(ax)
+            if len(shared) > 1 or axis.get_scale() != "log":  # a shared axis' locator is its siblings' too
+                continue
+            if (marks := _marks_of_minor_ticks(axis)) is not None:
+                ax.add_artist(marks)
+                marks.set_clip_on(False)  # add_artist clips to the panel; a tick mark lies outside it
+                axis.set_minor_locator(NullLocator())
