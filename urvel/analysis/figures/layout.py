@@ -121,6 +121,38 @@ def apply(fig) -> None:
         above[0] += out_t
         right += out_r
     _place(fig, cells, (left, below, above, right), w_px, h_px)
+    for ax, *_ in cells:
+        _pin_title(fig, ax)
+
+
+def _pin_title(fig, ax) -> None:
+    """Keep the panel's title where it is, at the panel's top, when matplotlib would not move it.
+
+    At each draw matplotlib lifts a title above what sits on the panel's top (x tick labels there,
+    the y axis' offset text under the title), and finds out by laying out every y tick again: a fifth
+    of metrics.png's cost. With x ticks and their labels at the bottom only, no twin, inset or aligned
+    title and no offset text, nothing is there: the title stays at y = 1 (its pad above the top), so
+    it is pinned there, where matplotlib would leave it.
+    """
+    titles = (ax.title, ax._left_title, ax._right_title)
+    if not ax.get_title() or getattr(ax, "_autotitlepos", None) is False:  # untitled, or pinned already
+        return
+    x = ax.xaxis
+    on_top = any(
+        t.label2.get_visible() or t.tick2line.get_visible() for t in (*x.majorTicks[:1], *x.minorTicks[:1])
+    )
+    alone = not ax.child_axes and ax._twinned_axes.get_siblings(ax) == [ax]
+    alone = alone and fig._align_label_groups["title"].get_siblings(ax) == [ax]
+    offset = ax.yaxis.offsetText.get_visible() and ax.yaxis.get_major_formatter().get_offset()
+    if (
+        on_top
+        or not alone
+        or offset
+        or x.get_label_position() != "bottom"
+        or any(t.get_position()[1] != 1.0 for t in titles)
+    ):
+        return
+    ax._autotitlepos = False  # matplotlib's own switch, as set_title(..., y=…) sets it
 
 
 def _place(fig, cells, room, w_px: float, h_px: float) -> None:
