@@ -31,10 +31,10 @@ if TYPE_CHECKING:
 __all__ = ["SIZES", "drop_stale", "make_figures"]
 
 
-# Relative render cost of each figure (make bench: CPU seconds of a 32-variant λ sweep's figures). The
+# Relative cost of each figure (CPU seconds of its child in a 32-variant λ sweep's report). The
 # children get the costliest first, so that the last to end is a short one (longest job first).
-COST = {"metrics.png": 2.0, "errors.png": 1.3, "tradeoff.png": 1.1, "joint_speed.png": 1.1,
-        "manipulability.png": 0.9, "sigma_min.png": 0.6, "damping.png": 0.6}  # fmt: skip
+COST = {"metrics.png": 1.8, "errors.png": 1.0, "joint_speed.png": 1.0, "manipulability.png": 0.9,
+        "tradeoff.png": 0.6, "sigma_min.png": 0.6, "damping.png": 0.6}  # fmt: skip
 
 
 @parallel  # each figure is built and rendered in a child process (up to one per core)
