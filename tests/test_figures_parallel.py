@@ -67,3 +67,40 @@ def test_a_child_that_cannot_write_raises_its_oserror_here_and_leaves_no_temp_fi
     )
     assert done.stdout.split() == ["errno", str(errno.EFBIG)], done.stderr
     assert [p for p in os.listdir(tmp_path) if p.endswith(".partial")] == []
+
+
+@pytest.mark.skipif(
+    not hasattr(os, "sched_setaffinity") or len(os.sched_getaffinity(0)) < 2, reason="2 cores, Linux"
+)
+def test_a_full_set_of_children_waits_for_whichever_ends_first(tmp_path):
+    """With both slots taken (2 cores), the next figure starts once any child ends, not the oldest: here
+    the oldest child waits for the third, which would never start if the oldest had to end first."""
+    code = textwrap.dedent(
+        f"""
+        import os, time
+        from pathlib import Path
+        from urvel.analysis.figures.parallel import parallel, run
+
+        os.sched_setaffinity(0, sorted(os.sched_getaffinity(0))[:2])  # two slots
+        d = Path({str(tmp_path)!r})
+
+        def oldest():
+            deadline = time.monotonic() + 30
+            while not (d / "third").exists():
+                if time.monotonic() > deadline:
+                    raise TimeoutError("the third child never started")
+                time.sleep(0.01)
+            (d / "oldest").write_text("done")
+
+        @parallel
+        def go():
+            run(oldest, d / "oldest")
+            run(lambda: (d / "quick").write_text("done"), d / "quick")
+            run(lambda: (d / "third").write_text("done"), d / "third")
+
+        go()
+        """
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert sorted(os.listdir(tmp_path)) == ["oldest", "quick", "third"]
