@@ -7,7 +7,11 @@ import textwrap
 CODE = textwrap.dedent(
     """
     import atexit, sys, threading, time
+    from concurrent.futures import ThreadPoolExecutor
     from urvel.__main__ import _leave
+
+    pool = ThreadPoolExecutor(1)  # left open: its idle worker must be told to stop, not waited for
+    pool.submit(time.sleep, 0.01).result()
 
     atexit.register(lambda: sys.stdout.write("atexit ran\\n"))
 
@@ -24,8 +28,8 @@ CODE = textwrap.dedent(
 
 
 def test_leaving_joins_threads_runs_atexit_and_flushes_with_the_exit_code():
-    """A non-daemon thread finishes, atexit handlers run and buffered stdout/stderr reach the pipe, and
-    the process exits with the command's code."""
+    """A non-daemon thread finishes, an open thread pool stops, atexit handlers run and buffered
+    stdout/stderr reach the pipe, and the process exits with the command's code."""
     for code in (0, 3):
         done = subprocess.run(
             [sys.executable, "-c", CODE.format(code=code)], capture_output=True, text=True, timeout=60

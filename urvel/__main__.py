@@ -38,9 +38,7 @@ def _leave(code):
 
     if code is not None and not isinstance(code, int):
         raise SystemExit(code)
-    for thread in threading.enumerate():
-        if thread is not threading.current_thread() and not thread.daemon:
-            thread.join()
+    threading._shutdown()  # as the interpreter does: thread pools told to stop, then threads joined
     atexit._run_exitfuncs()
     try:
         sys.stdout.flush()
