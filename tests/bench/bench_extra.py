@@ -9,6 +9,7 @@ help        `urvel --help` and `urvel run --help` against `python -c pass` (wall
 
 from __future__ import annotations
 
+import os
 import statistics
 import subprocess
 import sys
@@ -84,10 +85,28 @@ def bench_help(repeats: int = 5) -> dict:
 
 def bench_cli_sweep(tmp: Path, values: list[float], repeats: int = 2) -> dict:
     """Wall seconds of the 32-variant sweep from the CLI, figures and report included; and of
-    `urvel report` alone on its folder (the figures' and report's share)."""
+    `urvel report` alone on its folder (the figures' and report's share). Also their CPU seconds, the
+    figures' children included (``*_cpu_s``): steadier than wall time on a shared machine."""
     folder = tmp / "cli-sweep"
     sweep = [str(URVEL), "sweep", "lambda", str(EXERCISE), "--values", ",".join(map(str, values))]
     sweep += ["--jobs", "1", "--no-record", "-q", "--out", str(folder)]
-    total = statistics.median(_wall(sweep) for _ in range(repeats))
-    report = statistics.median(_wall([str(URVEL), "report", str(folder), "-q"]) for _ in range(repeats))
-    return {"total_s": total, "report_s": report}
+    runs = [_wall_cpu(sweep) for _ in range(repeats)]
+    reports = [_wall_cpu([str(URVEL), "report", str(folder), "-q"]) for _ in range(repeats)]
+    return {
+        "total_s": statistics.median(w for w, _ in runs),
+        "report_s": statistics.median(w for w, _ in reports),
+        "total_cpu_s": statistics.median(c for _, c in runs),
+        "report_cpu_s": statistics.median(c for _, c in reports),
+    }
+
+
+def _wall_cpu(args: list[str]) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of the process and of the children it waited for) of one command."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise subprocess.CalledProcessError(proc.returncode, args)
+    return wall, usage.ru_utime + usage.ru_stime
