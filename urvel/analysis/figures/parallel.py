@@ -15,6 +15,7 @@ Outside the scope, ``run`` renders in place.
 from __future__ import annotations
 
 import functools
+import gc
 import os
 import select
 import signal
@@ -75,6 +76,8 @@ def run(render: Callable[[], object], path: Path) -> None:
     pid = os.fork()
     if pid == 0:  # the child: render, report any error through the pipe, and leave without cleanup
         code, _children = 0, None  # a figure built here is rendered here
+        gc.disable()  # short-lived: its garbage goes with it; a full collection would walk (and copy,
+        # page by page) every object inherited from the parent: ~0.5 s of metrics.png's child
         try:
             os.close(read_fd)
             render()
