@@ -4,7 +4,8 @@
 time; ``metric_panels``: metrics.png, the summary metrics against the swept value; ``statistics``: a
 Monte-Carlo sweep's shares and distributions, in place of the others; ``lab``: a single run's joints.png;
 ``tradeoff``: a λ sweep's error against peak command into a singular configuration; ``layout``: where
-the panels go, measured once from the text around them.
+the panels go, measured once from the text around them; ``ticks``: log axes made cheaper to draw
+(plain labels, only the ticks in view); ``parallel``: each figure drawn in a forked child.
 """
 
 from __future__ import annotations
