@@ -8,14 +8,17 @@ stops at the next chunk boundary: every file is still finished and valid, and su
 
 A user's law (``law``, urvel.control.user) that fails at step k ends its batch in the same way, with
 steps 0 … k−1 recorded, and then raises RunError ``FILE.py:FUNCTION: step k: what was wrong``.
+
+Python's GIL switch interval is left at its default (5 ms). A run used to set 1 ms, which helped while
+the writers were a thread of this process; with the child writer it made a recorded run 5–8 % slower
+(interleaved medians of 6 and 8), and the unrecorded run and a 32-run sweep no faster.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable, Sequence
-from contextlib import contextmanager, nullcontext
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,8 +33,6 @@ from urvel.streams import Final
 
 __all__ = ["Outputs", "RunError", "RunResult", "run_plans", "write_scenario"]
 
-SWITCH_INTERVAL_S = 0.001  # see _switch_interval
-
 
 @dataclass
 class RunResult:
@@ -40,22 +41,6 @@ class RunResult:
     summary: dict
     interrupted: bool
     failure: LawFailed | None = None  # the user law's, where it ended the run
-
-
-@contextmanager
-def _switch_interval(seconds: float):
-    """Python's GIL hand-over interval, for the duration of a run.
-
-    Three threads share the GIL here (stepping, monitoring, writing), and each holds it only in short
-    stretches. With the default 5 ms, a thread that wants it back can wait a whole interval while the
-    others run Python code; at 1 ms a recorded run took 15 % less time (measured, make bench).
-    """
-    old = sys.getswitchinterval()
-    sys.setswitchinterval(seconds)
-    try:
-        yield
-    finally:
-        sys.setswitchinterval(old)
 
 
 def run_plans(
@@ -77,7 +62,7 @@ def run_plans(
     function = None if law is None else law.load()
     results: list[RunResult | None] = [None] * len(plans)
     scope = signals.deferred() if stop is None else nullcontext(stop)
-    with scope as stop, _switch_interval(SWITCH_INTERVAL_S):
+    with scope as stop:
         for idx in group(plans):
             if stop.hit:
                 break
