@@ -57,7 +57,7 @@ def test_a_stalled_child_holds_the_loop_at_the_in_flight_bound_and_loses_nothing
     assert len(times) == 12_000 and times == sorted(set(times))
 
 
-def test_a_hung_child_is_stopped_and_is_one_error_not_a_hung_run(tmp_path):
+def test_a_hung_child_is_killed_and_is_one_error_not_a_hung_run(tmp_path):
     """A child that takes nothing (SIGSTOP) for stall_s: write() raises RunError, one line naming the
     writer, within a few seconds; abort() then returns and the child is gone."""
     plan = build_plan(load(EXERCISE)[0], str(EXERCISE), EXERCISE.parent)
@@ -74,6 +74,6 @@ def test_a_hung_child_is_stopped_and_is_one_error_not_a_hung_run(tmp_path):
             feed.write(c)
     assert time.monotonic() - t0 < 10.0
     message = str(caught.value)
-    assert "\n" not in message and "writer process took no request for 1 s" in message
+    assert "\n" not in message and "writer process took no request for 1 s and was killed" in message
     feed.abort()
     assert child.poll() is not None and time.monotonic() - t0 < 30.0

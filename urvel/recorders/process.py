@@ -75,8 +75,7 @@ class WriterProcess:
 
         A ``write`` is not answered: this returns once it is sent, and the error of a write that failed
         is raised by a later call. So the child works through a chunk while the loop steps the next
-        ones, its uneven work (the .rrd's batches) absorbed by the pipe; the loop waits only when the
-        pipe is full.
+        ones; the caller (urvel.runs.feed's thread) waits here only when the pipe is full.
         """
         try:
             if request[0] == "write":

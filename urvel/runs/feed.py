@@ -16,8 +16,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from concurrent.futures import TimeoutError as FutureTimeout
-from contextlib import suppress
+from concurrent.futures import wait as wait_futures
 from pathlib import Path
 
 from urvel.errors import RunError
@@ -26,7 +25,7 @@ from urvel.runs.folders import describe
 from urvel.streams import Chunk
 
 IN_FLIGHT_BYTES = 16 << 20
-STALL_S = 120.0  # the longest a request may wait: a chunk of 256 runs, or their close, takes seconds
+STALL_S = 120.0  # the longest a request may wait: a chunk of a 64-run batch, or its close, takes seconds
 
 
 class Feed:
@@ -52,16 +51,12 @@ class Feed:
         as it has: those already done are looked at first)."""
         while self._pending and (len(self._pending) > queued or self._pending[0].done()):
             head = self._pending[0]
-            try:
-                head.result(timeout=self.stall_s)
-            except FutureTimeout:
-                self._stop_child()
+            if not wait_futures([head], timeout=self.stall_s).done:
+                self._kill_child()
                 raise RunError(
-                    f"{self.shown}: the writer process took no request for {self.stall_s:g} s and was stopped"
-                ) from None
-            finally:
-                if head.done():
-                    self._pending.popleft()
+                    f"{self.shown}: the writer process took no request for {self.stall_s:g} s and was killed"
+                )
+            self._pending.popleft().result()
 
     def finish(self, *request: object) -> None:
         """Send the last request, wait for its reply, and keep the child for the next batch."""
@@ -73,16 +68,19 @@ class Feed:
         self.child = None
 
     def abort(self) -> None:
-        """Have the child drop its files, then end it (a stopped child's requests fail at once)."""
-        while self._pending:
-            with suppress(Exception):  # a second error must not hide the first
-                self._pending.popleft().result()
-        self._thread.shutdown()
+        """Have the child drop its files, then end it. What is still queued is not sent; a child that
+        takes no request for ``stall_s`` is killed (its requests then fail at once)."""
+        self._thread.shutdown(wait=False, cancel_futures=True)
+        pending, self._pending = self._pending, deque()
+        for future in pending:  # at most one runs: the rest are cancelled (wait() never counts those done)
+            if not future.cancelled() and not wait_futures([future], timeout=self.stall_s).done:
+                self._kill_child()
+                wait_futures([future], timeout=self.stall_s)
         if self.child is not None:
             process.abort(self.child)
             self.child = None
 
-    def _stop_child(self) -> None:
+    def _kill_child(self) -> None:
         assert self.child is not None
         self.child.healthy = False
         self.child.proc.kill()  # its pipes close: the thread's request fails, and abort() ends it

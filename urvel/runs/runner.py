@@ -88,8 +88,8 @@ def _raise_failure(law: UserLaw, runs: list[RunFolder], batch: list[RunResult]) 
 def _run_batch(
     plans: list[Plan], runs: list[RunFolder], outputs: Outputs, stop: signals.Stop, on_chunk, law=None
 ) -> list[RunResult]:
+    sim = Simulator(plans, law=law)  # first: a Simulator that fails leaves no child writer behind
     sinks = Sinks(plans, runs, outputs)
-    sim = Simulator(plans, law=law)
     steps = iter(sim)
     start = time.perf_counter()
     try:

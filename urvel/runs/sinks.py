@@ -4,7 +4,8 @@ summary.json and series.npz fold each chunk in the loop's own thread, between tw
 3.4 µs a step of wall time. On a second thread they cost 8.3 µs, the loop and the writer taking
 turns on the GIL (measured against the bare loop). run.mcap and run.rrd are written by a child
 process (urvel.recorders.process), fed by a thread of its own (urvel.runs.feed) while the loop steps
-on: the loop waits neither on the GIL nor on the child's uneven work. ``close`` finishes every file of
+on: the loop does not wait on the child's uneven work, and shares the GIL only with that thread's
+pickling. ``close`` finishes every file of
 every run; after any failure ``abort`` drops them all, and the run folder's temp sibling is removed
 (urvel.runs.folders).
 """

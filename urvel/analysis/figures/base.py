@@ -155,8 +155,8 @@ def fig_legend(fig, handles: list, title: str | None = None) -> None:
 def save(fig, path: Path) -> Path:
     """Write the figure as a palette PNG (temp name, then renamed); the same figure gives the same bytes.
 
-    Inside make_figures it is rendered in a child process while the next figure is built
-    (urvel.analysis.figures.parallel); the file is complete once make_figures returns."""
+    Inside make_figures it is rendered in a child process (urvel.analysis.figures.parallel); the file
+    is complete once make_figures returns."""
     from urvel.analysis.figures.ticks import lean_log_axes
 
     lean_log_axes(fig)

@@ -142,7 +142,8 @@ def _pin_title(fig, ax) -> None:
         t.label2.get_visible() or t.tick2line.get_visible() for t in (*x.majorTicks[:1], *x.minorTicks[:1])
     )
     alone = not ax.child_axes and ax._twinned_axes.get_siblings(ax) == [ax]
-    alone = alone and fig._align_label_groups["title"].get_siblings(ax) == [ax]
+    aligned = fig._align_label_groups.get("title")  # matplotlib ≥ 3.9 aligns titles too
+    alone = alone and (aligned is None or aligned.get_siblings(ax) == [ax])
     offset = ax.yaxis.offsetText.get_visible() and ax.yaxis.get_major_formatter().get_offset()
     if (
         on_top

@@ -1,6 +1,6 @@
-"""Figures rendered in forked children, while this process builds the next one.
+"""Figures built and rendered in forked children, up to one per core.
 
-Rendering (matplotlib's text layout, constrained layout, Agg, PNG) is nearly all of a figure's cost,
+Rendering (matplotlib's text layout, Agg, PNG) is nearly all of a figure's cost,
 and one process does it one figure at a time: a 32-variant report spent ~12 s of CPU in it, the same as
 simulating the sweep (make bench). Inside ``parallel`` (make_figures), ``run`` forks a child that
 renders and writes one PNG, up to one child per core; the figure's pixels are the same, as the child
