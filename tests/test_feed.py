@@ -62,9 +62,10 @@ def test_a_hung_child_is_killed_and_is_one_error_not_a_hung_run(tmp_path):
     writer, within a few seconds; abort() then returns and the child is gone."""
     plan = build_plan(load(EXERCISE)[0], str(EXERCISE), EXERCISE.parent)
     chunks = list(islice(Simulator([plan]), 12))
-    feed = Feed(tmp_path, in_flight_bytes=2 * _nbytes(chunks[0]), stall_s=1.0)
+    feed = Feed(tmp_path, in_flight_bytes=2 * _nbytes(chunks[0]))
     feed.send("open", [plan], [tmp_path], True, True, None)
-    feed.wait()
+    feed.wait()  # a new child imports Rerun first: the short stall is for what follows
+    feed.stall_s = 1.0
     assert feed.child is not None
     child = feed.child.proc
     os.kill(child.pid, signal.SIGSTOP)
@@ -77,3 +78,22 @@ def test_a_hung_child_is_killed_and_is_one_error_not_a_hung_run(tmp_path):
     assert "\n" not in message and "writer process took no request for 1 s and was killed" in message
     feed.abort()
     assert child.poll() is not None and time.monotonic() - t0 < 30.0
+
+
+def test_an_abort_while_the_child_is_hung_ends_it_within_the_stall(tmp_path):
+    """The loop fails for a reason of its own while the child takes nothing (SIGSTOP): abort() sends
+    nothing more, kills the child after stall_s, and returns."""
+    plan = build_plan(load(EXERCISE)[0], str(EXERCISE), EXERCISE.parent)
+    chunks = list(islice(Simulator([plan]), 6))
+    feed = Feed(tmp_path, in_flight_bytes=64 << 20)
+    feed.send("open", [plan], [tmp_path], True, True, None)
+    feed.wait()
+    feed.stall_s = 1.0
+    assert feed.child is not None
+    child = feed.child.proc
+    os.kill(child.pid, signal.SIGSTOP)
+    for c in chunks:  # all queued: more than the pipe holds, less than the bound
+        feed.write(c)
+    t0 = time.monotonic()
+    feed.abort()
+    assert time.monotonic() - t0 < 10.0 and child.poll() is not None

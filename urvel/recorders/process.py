@@ -30,7 +30,7 @@ from urvel.recorders.frames import recv, send
 
 _F_SETPIPE_SZ = 1031  # Linux: a 1 MiB pipe, so that a chunk's frame rarely waits for the child to read
 _PIPE_BYTES = 1 << 20
-_ABORT_TIMEOUT_S = 30.0  # an abort waits this long for the child to drop its files, then kills it
+ABORT_TIMEOUT_S = 30.0  # an abort waits this long for the child to drop its files, then kills it
 
 
 class WriterDied(Exception):
@@ -153,11 +153,11 @@ def release(writer: WriterProcess) -> None:
         writer.close()
 
 
-def abort(writer: WriterProcess) -> None:
-    """Have the child drop its files (bounded wait), then end it."""
+def abort(writer: WriterProcess, timeout_s: float = ABORT_TIMEOUT_S) -> None:
+    """Have the child drop its files (waiting at most ``timeout_s``), then end it."""
     if writer.healthy:
         try:
-            writer.call("abort", timeout_s=_ABORT_TIMEOUT_S)
+            writer.call("abort", timeout_s=timeout_s)
         except Exception:  # noqa: BLE001 - a second error must not hide the first
             pass
     writer.healthy = False

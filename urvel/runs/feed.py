@@ -77,7 +77,7 @@ class Feed:
                 self._kill_child()
                 wait_futures([future], timeout=self.stall_s)
         if self.child is not None:
-            process.abort(self.child)
+            process.abort(self.child, min(self.stall_s, process.ABORT_TIMEOUT_S))
             self.child = None
 
     def _kill_child(self) -> None:
