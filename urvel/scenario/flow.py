@@ -100,10 +100,7 @@ def _flow_key(k: Any) -> str:
 
 
 def _flow_value(v: Any) -> str:
-    if type(v) is float:  # _float's common case inline: every number of a schedule comes here
-        text = repr(v)
-        return text if "e" not in text and "n" not in text else _float(v)
-    return scalar(v, FLOW)
+    return _float(v) if type(v) is float else scalar(v, FLOW)
 
 
 def flow_body(value: dict | list) -> str | None:
@@ -113,15 +110,11 @@ def flow_body(value: dict | list) -> str | None:
             return None
         return ", ".join(map(_flow_value, value))
     parts = []
-    for k, v in value.items():  # written out, not by calls per item: this runs for every event
-        kind = type(v)
-        if kind is dict or kind is list:
+    for k, v in value.items():
+        if type(v) in CONTAINERS:
             return None
-        text = repr(v) if kind is float else scalar(v, FLOW)
-        if kind is float and ("e" in text or "n" in text):
-            text = _float(v)
         key = _FLOW_KEYS.get(k) if type(k) is str else None
-        parts.append(f"{key or _flow_key(k)}: {text}")
+        parts.append(f"{key or _flow_key(k)}: {_flow_value(v)}")
     return ", ".join(parts)
 
 
