@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from urvel.analysis.figures import base
-from urvel.analysis.figures.parallel import parallel
+from urvel.analysis.figures.parallel import parallel, submit
+from urvel.errors import RunError
 
 
 def draw(name: str, seed: int):
@@ -79,7 +80,7 @@ def test_a_full_set_of_children_waits_for_whichever_ends_first(tmp_path):
         f"""
         import os, time
         from pathlib import Path
-        from urvel.analysis.figures.parallel import parallel, run
+        from urvel.analysis.figures.parallel import parallel, submit
 
         os.sched_setaffinity(0, sorted(os.sched_getaffinity(0))[:2])  # two slots
         d = Path({str(tmp_path)!r})
@@ -94,9 +95,9 @@ def test_a_full_set_of_children_waits_for_whichever_ends_first(tmp_path):
 
         @parallel
         def go():
-            run(oldest, d / "oldest")
-            run(lambda: (d / "quick").write_text("done"), d / "quick")
-            run(lambda: (d / "third").write_text("done"), d / "third")
+            submit(oldest, d / "oldest")
+            submit(lambda: (d / "quick").write_text("done"), d / "quick")
+            submit(lambda: (d / "third").write_text("done"), d / "third")
 
         go()
         """
@@ -104,3 +105,26 @@ def test_a_full_set_of_children_waits_for_whichever_ends_first(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert sorted(os.listdir(tmp_path)) == ["oldest", "quick", "third"]
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork only")
+def test_a_child_that_fails_or_dies_is_one_runerror_line_naming_its_figure(tmp_path):
+    """Any other error of a figure's child (a bug, a bad number) is a RunError, which the CLI prints as one
+    ``error:`` line, naming the figure and the error; a child killed by a signal names the signal. No
+    partial file is left."""
+
+    def bad_data():
+        raise ValueError("the curve has\nno finite point")
+
+    @parallel
+    def fails(render):
+        submit(render, tmp_path / "metrics.png")
+
+    with pytest.raises(RunError) as raised:
+        fails(bad_data)
+    assert str(raised.value) == (
+        f"{tmp_path / 'metrics.png'}: the figure could not be drawn: ValueError: the curve has no finite point"
+    )
+    with pytest.raises(RunError, match=r"metrics\.png: the figure could not be drawn: .* signal SIGKILL$"):
+        fails(lambda: os.kill(os.getpid(), signal.SIGKILL))
+    assert os.listdir(tmp_path) == []

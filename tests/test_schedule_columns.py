@@ -134,6 +134,16 @@ def test_writer_copy_of_a_plan_leaves_its_scenario_pickled() -> None:
         _ = back.missing
 
 
+def test_an_attributeerror_inside_a_plan_property_is_its_own() -> None:
+    """A property whose body raises AttributeError shows that error, not "'Plan' object has no
+    attribute" (the lazy scenario's __getattr__ would otherwise mask it)."""
+    plan = pickle.loads(pickle.dumps(varied_plan(5, seed=1), protocol=5))
+    object.__setattr__(plan, "_scenario_pickle", pickle.dumps(object()))  # a scenario without a name
+    vars(plan).pop("name")
+    with pytest.raises(AttributeError, match="'object' object has no attribute 'name'"):
+        _ = plan.name
+
+
 def test_first_misfit_event_is_reported() -> None:
     """Of events that aim at an unknown goal or fall beyond the last step, the first by index is the
     error (its target before its time); the same wherever they sit in a long schedule."""

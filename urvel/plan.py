@@ -103,11 +103,17 @@ class Plan:
     _PICKLED = "_scenario_pickle"  # an unpickled plan's scenario, until it is read
 
     def __getattr__(self, attr: str) -> Any:
-        """Only for what the instance lacks: an unpickled plan's scenario, unpickled when first read."""
-        if attr != "scenario" or self._PICKLED not in self.__dict__:
-            raise AttributeError(f"{type(self).__name__!r} object has no attribute {attr!r}")
-        scenario = self.__dict__["scenario"] = pickle.loads(self.__dict__.pop(self._PICKLED))
-        return scenario
+        """Only for what the instance lacks: an unpickled plan's scenario, unpickled when first read.
+
+        Python also lands here when a property raised AttributeError inside: that property is then read
+        again, so that its own error is raised, not "no attribute"."""
+        if attr == "scenario" and self._PICKLED in self.__dict__:
+            scenario = self.__dict__["scenario"] = pickle.loads(self.__dict__.pop(self._PICKLED))
+            return scenario
+        descriptor = getattr(type(self), attr, None)
+        if hasattr(descriptor, "__get__"):
+            return descriptor.__get__(self, type(self))  # type: ignore[union-attr]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {attr!r}")
 
 
 def build_robot(scenario: Scenario, file: str, base_dir: Path) -> Robot:

@@ -1,7 +1,10 @@
 """urvel's speed and memory benchmark (`make bench`): every figure beside the Pinocchio floor of the same run.
 
 The machine is shared and noisy, so each figure is the median of several repeats and is shown as a ratio
-to the floor measured in this process, in this run: ratios are stable where absolute times are not.
+to the floor measured in this process, in this run: ratios are stable where absolute times are not. The
+floor itself moves (by 2× within a run on a busy 2-core VM), so each timed run of the loop (single, the
+sweeps) is paired with the floor measured just before and after it, and its ratio is the median of
+those pairs.
 
     floor       computeJointJacobians + updateFramePlacements + getFrameJacobian(LOCAL_WORLD_ALIGNED) on
                 the exercise run's own configurations, in µs/step
@@ -98,29 +101,64 @@ class Floor:
         self.samples.append(us)
         return us
 
+    def beside(self, fn) -> tuple[float, float]:
+        """Wall seconds of ``fn()``, and the floor [µs/step] measured just before and just after it (their
+        mean): on this shared machine the floor itself moves by 2× within a run, so each item is
+        compared with the floor of its own moment."""
+        before = self.measure(2)
+        t0 = time.perf_counter()
+        fn()
+        seconds = time.perf_counter() - t0
+        return seconds, (before + self.measure(2)) / 2
+
     @property
     def us_per_step(self) -> float:
         return statistics.median(self.samples)
 
 
-def bench_runs(plan, tmp: Path, repeats: int) -> dict:
+def bench_runs(plan, tmp: Path, floor: Floor, repeats: int) -> dict:
     """µs/step of the exercise, as `urvel run` does it, without and with the recorders; interleaved, so
-    that a busy moment of the shared machine hits both alike. The child writer is warm, as a CLI run's
-    is once its plan is built (it is started first: urvel.recorders.process)."""
-    times: dict[str, list[float]] = {"single": [], "recorded": []}
+    that a busy moment of the shared machine hits both alike, and each unrecorded run beside a floor
+    measurement. The child writer is warm, as a CLI run's is once its plan is built (it is started
+    first: urvel.recorders.process)."""
+    times: dict[str, list[float]] = {"single": [], "recorded": [], "floor": []}
     for _ in range(repeats):
-        for name, outputs in (("single", Outputs(mcap=False, rrd=False)), ("recorded", Outputs())):
-            t0 = time.perf_counter()
-            run_plans([plan], [tmp / name], outputs)
-            times[name].append((time.perf_counter() - t0) / plan.n_steps * 1e6)
-    return {name: statistics.median(t) for name, t in times.items()} | {"samples_us": times}
+        seconds, floor_us = floor.beside(
+            lambda: run_plans([plan], [tmp / "single"], Outputs(mcap=False, rrd=False))
+        )
+        times["single"].append(seconds / plan.n_steps * 1e6)
+        times["floor"].append(floor_us)
+        t0 = time.perf_counter()
+        run_plans([plan], [tmp / "recorded"], Outputs())
+        times["recorded"].append((time.perf_counter() - t0) / plan.n_steps * 1e6)
+    return {
+        "single": statistics.median(times["single"]),
+        "recorded": statistics.median(times["recorded"]),
+        "single_over_floor": _median_ratio(times["single"], times["floor"]),
+        "recorded_over_single": _median_ratio(times["recorded"], times["single"]),
+        "samples_us": times,
+    }
 
 
-def bench_sweep(tmp: Path, jobs: int, repeats: int) -> float:
-    """Wall seconds of a 32-variant λ sweep of the exercise, no recording."""
+def _median_ratio(values: list[float], references: list[float]) -> float:
+    """The median of the paired ratios value / reference (each pair measured at the same moment)."""
+    return statistics.median(v / r for v, r in zip(values, references, strict=True))
+
+
+def _per_run_step_over_floor(pairs: list[tuple[float, float]], run_steps: int) -> float:
+    """The median, over (seconds, floor µs/step) pairs, of the µs per run-step over its floor."""
+    return statistics.median(seconds / run_steps * 1e6 / floor_us for seconds, floor_us in pairs)
+
+
+def bench_sweep(tmp: Path, floor: Floor, jobs: int, repeats: int) -> dict:
+    """Wall seconds of a 32-variant λ sweep of the exercise, no recording, each beside the floor."""
     values = ",".join(str(v) for v in SWEEP_LAMBDAS)
     sweep = plan_sweep("lambda", EXERCISE, values)
-    return median_time(lambda: run_sweep(sweep, tmp / f"sweep{jobs}", jobs=jobs, progress=False), repeats)
+    pairs = [
+        floor.beside(lambda: run_sweep(sweep, tmp / f"sweep{jobs}", jobs=jobs, progress=False))
+        for _ in range(repeats)
+    ]
+    return {"seconds": statistics.median(s for s, _ in pairs), "pairs": pairs}
 
 
 def peak_rss_mb(args: list[str]) -> tuple[float, float]:
@@ -229,14 +267,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         console.print("[dim]single and recorded runs …[/]")
-        runs = bench_runs(plan, tmp, args.repeats)
-        floor.measure()
+        runs = bench_runs(plan, tmp, floor, args.repeats)
         console.print("[dim]32-variant λ sweep …[/]")
-        sweep_1 = bench_sweep(tmp, 1, 3)
-        floor.measure()
+        sweep_1 = bench_sweep(tmp, floor, 1, 3)
         console.print("[dim]the same sweep from the CLI, figures and report included …[/]")
-        cli_sweep = bench_extra.bench_cli_sweep(tmp, SWEEP_LAMBDAS)
-        floor.measure()
+        cli_sweep = bench_extra.bench_cli_sweep(tmp, SWEEP_LAMBDAS, floor.beside)
         console.print("[dim]6000 schedule events …[/]")
         events = bench_extra.bench_events(tmp)
         help_s = bench_extra.bench_help()
@@ -255,13 +290,13 @@ def main() -> None:
 
     f = floor.us_per_step
     run_steps = len(SWEEP_LAMBDAS) * plan.n_steps
-    sweep_us = sweep_1 / run_steps * 1e6
+    sweep_us = sweep_1["seconds"] / run_steps * 1e6
     cli_sweep_us = cli_sweep["total_s"] / run_steps * 1e6
-    ratios = {
-        "single": runs["single"] / f,
-        "recorded": runs["recorded"] / runs["single"],
-        "sweep": sweep_us / f,
-        "cli_sweep": cli_sweep_us / f,
+    ratios = {  # each item against the floor measured beside it (Floor.beside), the median of the pairs
+        "single": runs["single_over_floor"],
+        "recorded": runs["recorded_over_single"],
+        "sweep": _per_run_step_over_floor(sweep_1["pairs"], run_steps),
+        "cli_sweep": _per_run_step_over_floor([(w, fl) for w, _, fl in cli_sweep["runs"]], run_steps),
         "events": events["unrecorded"]["ratio"],
         "events_recorded": events["recorded"]["ratio"],
         "help": help_s["help_over_bare_s"],

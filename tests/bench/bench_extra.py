@@ -14,6 +14,7 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import yaml
@@ -98,20 +99,25 @@ def bench_help(repeats: int = 5) -> dict:
     return out
 
 
-def bench_cli_sweep(tmp: Path, values: list[float], repeats: int = 2) -> dict:
-    """Wall seconds of the 32-variant sweep from the CLI, figures and report included; and of
-    `urvel report` alone on its folder (the figures' and report's share). Also their CPU seconds, the
-    figures' children included (``*_cpu_s``): steadier than wall time on a shared machine."""
+def bench_cli_sweep(tmp: Path, values: list[float], beside: Callable, repeats: int = 2) -> dict:
+    """Wall seconds of the 32-variant sweep from the CLI, figures and report included, each run beside
+    a floor measurement (``beside``: bench.Floor.beside); and of `urvel report` alone on its folder (the
+    figures' and report's share). Also their CPU seconds, the figures' children included (``*_cpu_s``):
+    steadier than wall time on a shared machine."""
     folder = tmp / "cli-sweep"
     sweep = [str(URVEL), "sweep", "lambda", str(EXERCISE), "--values", ",".join(map(str, values))]
     sweep += ["--jobs", "1", "--no-record", "-q", "--out", str(folder)]
-    runs = [_wall_cpu(sweep) for _ in range(repeats)]
+    runs, cpu = [], []  # (wall s, CPU s, floor µs/step); CPU s
+    for _ in range(repeats):
+        wall, floor_us = beside(lambda: cpu.append(_wall_cpu(sweep)[1]))
+        runs.append((wall, cpu[-1], floor_us))
     reports = [_wall_cpu([str(URVEL), "report", str(folder), "-q"]) for _ in range(repeats)]
     return {
-        "total_s": statistics.median(w for w, _ in runs),
+        "total_s": statistics.median(w for w, _, _ in runs),
         "report_s": statistics.median(w for w, _ in reports),
-        "total_cpu_s": statistics.median(c for _, c in runs),
+        "total_cpu_s": statistics.median(c for _, c, _ in runs),
         "report_cpu_s": statistics.median(c for _, c in reports),
+        "runs": runs,
     }
 
 

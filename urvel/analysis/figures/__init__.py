@@ -20,8 +20,7 @@ import numpy as np
 from urvel.analysis.figures.base import SIZES, series_runs
 from urvel.analysis.figures.lab import joints_figure
 from urvel.analysis.figures.metric_panels import metric_figure
-from urvel.analysis.figures.parallel import parallel
-from urvel.analysis.figures.parallel import run as render
+from urvel.analysis.figures.parallel import parallel, submit
 from urvel.analysis.figures.statistics import statistics_figures
 from urvel.analysis.figures.time_series import limit_line, time_figure, tolerance_lines
 from urvel.analysis.figures.tradeoff import TRADEOFF, curves, tradeoff_figure
@@ -96,15 +95,15 @@ def make_figures(study: Study, out: Path) -> list[tuple[str, str, str]]:
         made.append(("damping.png", "Damping", "λ_k against time (per point: the largest over its samples)."))
     if not study.is_sweep and (lab := joints_figure(study, out)) is not None:
         made.append(lab)
-    if study.is_sweep and curves(study):
-        jobs["tradeoff.png"] = partial(tradeoff_figure, study, out)
+    if study.is_sweep and (found := curves(study)):
+        jobs["tradeoff.png"] = partial(tradeoff_figure, study, found, out)
         made.append(TRADEOFF)
     if study.is_sweep:
         jobs["metrics.png"] = partial(metric_figure, study, out)
         made.append(("metrics.png", "Metrics against the swept value",
                      "Each summary metric of each variant against its swept value."))  # fmt: skip
     for name in sorted(jobs, key=lambda n: -COST.get(n, 1.0)):
-        render(jobs[name], out / name)
+        submit(jobs[name], out / name)
     return made
 
 

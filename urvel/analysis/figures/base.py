@@ -15,7 +15,7 @@ import numpy as np
 
 from urvel.analysis.figures import layout
 from urvel.analysis.figures.layout import COLORBAR
-from urvel.analysis.figures.parallel import run as render
+from urvel.analysis.figures.parallel import submit
 from urvel.analysis.labels import axis_title, variant
 
 if TYPE_CHECKING:
@@ -160,7 +160,7 @@ def save(fig, path: Path) -> Path:
     from urvel.analysis.figures.ticks import lean_log_axes
 
     lean_log_axes(fig)
-    render(functools.partial(_write_png, fig, path), path)
+    submit(functools.partial(_write_png, fig, path), path)
     plt().close(fig)
     return path
 

@@ -2,14 +2,15 @@
 
 Rendering (matplotlib's text layout, Agg, PNG) is nearly all of a figure's cost,
 and one process does it one figure at a time: a 32-variant report spent ~12 s of CPU in it, the same as
-simulating the sweep (make bench). Inside ``parallel`` (make_figures), ``run`` forks a child that
+simulating the sweep (make bench). Inside ``parallel`` (make_figures), ``submit`` forks a child that
 renders and writes one PNG, up to one child per core; the figure's pixels are the same, as the child
 runs the same code on a copy of the same figure. ``render`` may also build the figure (make_figures
-hands whole figures to the children, the costliest first): inside a child, ``run`` renders in place.
-When every slot is taken, ``run`` waits for whichever child ends first (its error pipe closes). The
-scope's end waits for every child; a child's failure is raised here (an OSError keeps its errno), and
-on any exception the children still running are killed and their temp files dropped (urvel.atomic).
-Outside the scope, ``run`` renders in place.
+hands whole figures to the children, the costliest first): inside a child, ``submit`` renders in place.
+When every slot is taken, ``submit`` waits for whichever child ends first (its error pipe closes). The
+scope's end waits for every child; a child's failure is raised here: an OSError keeps its errno, any
+other error is a RunError naming the figure (one line from the CLI, not a traceback); on any
+exception the children still running are killed and their temp files dropped (urvel.atomic). Outside
+the scope, ``submit`` renders in place.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from urvel.atomic import discard, temp_path
+from urvel.errors import RunError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -64,7 +66,7 @@ def parallel(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def run(render: Callable[[], object], path: Path) -> None:
+def submit(render: Callable[[], object], path: Path) -> None:
     """``render()`` writes ``path``: in a child inside the ``parallel`` scope, else here."""
     global _children
     if _children is None:
@@ -115,4 +117,12 @@ def _reap(child: tuple[int, int, Path]) -> None:
     if kind == "OSError" and len(rest) == 3:
         raise OSError(int(rest[0]), rest[1], rest[2] or str(path))
     discard(temp_path(path))
-    raise RuntimeError(f"{path.name}: {rest[0] if rest else 'the renderer died'}")
+    what = f"{kind}: {' '.join(rest[0].split())}" if rest else f"its renderer ended with {_ending(status)}"
+    raise RunError(f"{path}: the figure could not be drawn: {what}")
+
+
+def _ending(status: int) -> str:
+    code = os.waitstatus_to_exitcode(status)
+    if code >= 0:
+        return f"exit code {code}"
+    return f"signal {signal.Signals(-code).name}" if -code in signal.valid_signals() else f"signal {-code}"

@@ -59,12 +59,9 @@ TRADEOFF = ("tradeoff.png", "Trade-off over λ near the singular configuration",
             "Ringed: the smallest λ whose command stays under the limit (dashed) on every joint.")  # fmt: skip
 
 
-def tradeoff_figure(study: Study, out: Path) -> tuple[str, str, str] | None:
-    """Draw tradeoff.png (one curve per singular target driven into); None when there is nothing to draw
-    (``curves`` is empty), else its entry for report.md (``TRADEOFF``)."""
-    found = curves(study)
-    if not found:
-        return None
+def tradeoff_figure(study: Study, found: dict[str, list[tuple[float, float, float]]], out: Path) -> None:
+    """Draw tradeoff.png: one curve per singular target driven into (``found``: ``curves(study)``, not
+    empty); its entry for report.md is ``TRADEOFF``."""
     s = next((r.series for r in study.runs if r.series is not None), None)
     limit = float(np.min(s["v_max_rad_s"])) if s is not None else float("nan")
     fig, (ax,) = figure("tradeoff.png", 1)
@@ -92,4 +89,3 @@ def tradeoff_figure(study: Study, out: Path) -> tuple[str, str, str] | None:
     if len(found) > 1:
         ax.legend(fontsize=8)
     save(fig, out / "tradeoff.png")
-    return TRADEOFF
