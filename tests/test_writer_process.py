@@ -2,6 +2,7 @@
 
 import os
 import signal
+import sys
 from pathlib import Path
 
 import pytest
@@ -85,3 +86,16 @@ def test_a_writer_that_fails_before_it_runs_says_why_in_the_one_line(tiny, tmp_p
     assert err.count("\n") == 1 and err.startswith("error: "), err
     assert err.endswith("exited with code 1: ImportError: no rerun here\n"), err
     assert not (tmp_path / "run").exists() and hidden_entries(tmp_path) == []
+
+
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="python -P is 3.11+")
+def test_a_folder_named_urvel_in_the_working_folder_is_not_the_writer_s_urvel(tiny, tmp_path):
+    """Run from a folder that holds another ``urvel`` package (a clone of another version), the child
+    writer still imports this urvel, not that one, and the recorded run is whole."""
+    decoy = tmp_path / "urvel"
+    (decoy / "recorders").mkdir(parents=True)
+    (decoy / "__init__.py").write_text("raise ImportError('the decoy urvel was imported')\n")
+    (decoy / "recorders" / "__init__.py").write_text("")
+    proc = urvel("run", str(tiny), "--out", str(tmp_path / "run"), "-q", cwd=tmp_path)
+    assert proc.wait(timeout=120) == 0, proc.stderr.read()
+    valid_run(tmp_path / "run", tmp_path)

@@ -56,9 +56,19 @@ class WriterProcess:
         # Its errors come back through the pipe; stderr holds only what it could not send (an import
         # that fails before it runs, an interpreter crash), kept for the one line of WriterDied.
         self._stderr = tempfile.TemporaryFile()
+        # -P: not the working folder first on its sys.path, where a folder named urvel (another clone)
+        # would be imported instead of this urvel (PYTHONPATH above names this one); Python ≥ 3.11.
+        safe_path = ["-P"] if sys.version_info >= (3, 11) else []
         try:
             self.proc = subprocess.Popen(
-                [sys.executable, "-m", "urvel.recorders.child", str(to_child_r), str(from_child_w)],
+                [
+                    sys.executable,
+                    *safe_path,
+                    "-m",
+                    "urvel.recorders.child",
+                    str(to_child_r),
+                    str(from_child_w),
+                ],
                 pass_fds=(to_child_r, from_child_w),
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
