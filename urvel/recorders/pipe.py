@@ -9,6 +9,7 @@ FIFO it never sees an error: the thread keeps the first OSError (with its errno)
 
 from __future__ import annotations
 
+import errno
 import os
 import threading
 from pathlib import Path
@@ -46,13 +47,31 @@ class PipedFile:
         self._thread.start()
 
     def _copy(self) -> None:
-        while data := os.read(self._in, _BLOCK):
+        """Move the FIFO's bytes into the file until the SDK's end closes: by splice(2) where the kernel
+        has it (no copy through this process: a read and a write of each MiB cost the writer process
+        ~40 ms of CPU a run, two thirds of it page faults), else by read and write. After a failed write
+        the rest is read and dropped: the SDK must never block or fail."""
+        splice = getattr(os, "splice", None)  # Linux
+        while True:
+            if splice is not None and self.error is None:
+                try:
+                    if not splice(self._in, self._out, _BLOCK):
+                        break
+                    continue
+                except OSError as exc:
+                    if exc.errno not in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP):
+                        self.error = exc
+                        continue
+                    splice = None  # this file system takes no splice: nothing was moved, copy instead
+            data = os.read(self._in, _BLOCK)
+            if not data:
+                break
             view = memoryview(data)
             while self.error is None and view:
                 try:
                     view = view[os.write(self._out, view) :]
                 except OSError as exc:
-                    self.error = exc  # and keep reading: the SDK must never block or fail
+                    self.error = exc
         os.close(self._in)
 
     def check(self) -> None:
