@@ -13,6 +13,7 @@ import pytest
 
 from urvel.analysis.figures import base
 from urvel.analysis.figures.parallel import parallel, submit
+from urvel.atomic import temp_path
 from urvel.errors import RunError
 
 
@@ -114,6 +115,7 @@ def test_a_child_that_fails_or_dies_is_one_runerror_line_naming_its_figure(tmp_p
     partial file is left."""
 
     def bad_data():
+        temp_path(tmp_path / "metrics.png").write_bytes(b"half a PNG")  # as a render cut short would
         raise ValueError("the curve has\nno finite point")
 
     @parallel
@@ -125,6 +127,6 @@ def test_a_child_that_fails_or_dies_is_one_runerror_line_naming_its_figure(tmp_p
     assert str(raised.value) == (
         f"{tmp_path / 'metrics.png'}: the figure could not be drawn: ValueError: the curve has no finite point"
     )
-    with pytest.raises(RunError, match=r"metrics\.png: the figure could not be drawn: .* signal SIGKILL$"):
+    with pytest.raises(RunError, match=r"metrics\.png: the figure could not be drawn: .* killed by SIGKILL$"):
         fails(lambda: os.kill(os.getpid(), signal.SIGKILL))
     assert os.listdir(tmp_path) == []

@@ -30,12 +30,19 @@ def _write_through(tmp_path, payload: bytes) -> bytes:
 PAYLOAD = os.urandom(3 << 20)
 
 
-def test_every_byte_written_into_the_fifo_is_in_the_file(tmp_path):
+def test_every_byte_written_into_the_fifo_is_in_the_file(tmp_path, monkeypatch):
+    """What the SDK writes into the FIFO is the file, byte for byte; on Linux, moved by splice(2)."""
+    moved = []
+    if hasattr(os, "splice"):
+        splice = os.splice
+        monkeypatch.setattr(pipe.os, "splice", lambda *a, **k: moved.append(splice(*a, **k)) or moved[-1])
     assert _write_through(tmp_path, PAYLOAD) == PAYLOAD
+    assert sum(moved) == (len(PAYLOAD) if hasattr(os, "splice") else 0)
 
 
 @pytest.mark.skipif(not hasattr(os, "splice"), reason="splice(2): Linux")
 def test_a_file_system_without_splice_gets_the_same_bytes_by_read_and_write(tmp_path, monkeypatch):
+    """Where splice(2) is refused (EINVAL: a file system without it), the bytes are copied instead."""
     calls = []
 
     def refused(*args, **kwargs):

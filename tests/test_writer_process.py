@@ -2,7 +2,6 @@
 
 import os
 import signal
-import sys
 from pathlib import Path
 
 import pytest
@@ -72,7 +71,7 @@ def test_a_writer_that_fails_before_it_runs_says_why_in_the_one_line(tiny, tmp_p
     site.mkdir()
     (site / "sitecustomize.py").write_text(
         "import os, sys\n"
-        "if 'urvel.recorders.child' in sys.orig_argv:\n"
+        "if any('urvel.recorders.child' in a for a in sys.orig_argv):\n"
         "    sys.stderr.write('Traceback (most recent call last):\\nImportError: no rerun here\\n')\n"
         "    sys.stderr.flush()\n"
         "    os._exit(1)\n"
@@ -88,14 +87,11 @@ def test_a_writer_that_fails_before_it_runs_says_why_in_the_one_line(tiny, tmp_p
     assert not (tmp_path / "run").exists() and hidden_entries(tmp_path) == []
 
 
-@pytest.mark.skipif(sys.version_info < (3, 11), reason="python -P is 3.11+")
 def test_a_folder_named_urvel_in_the_working_folder_is_not_the_writer_s_urvel(tiny, tmp_path):
-    """Run from a folder that holds another ``urvel`` package (a clone of another version), the child
+    """Run from a folder that holds another ``urvel`` package (the root of another checkout), the child
     writer still imports this urvel, not that one, and the recorded run is whole."""
-    decoy = tmp_path / "urvel"
-    (decoy / "recorders").mkdir(parents=True)
-    (decoy / "__init__.py").write_text("raise ImportError('the decoy urvel was imported')\n")
-    (decoy / "recorders" / "__init__.py").write_text("")
+    (tmp_path / "urvel").mkdir()
+    (tmp_path / "urvel" / "__init__.py").write_text("raise ImportError('the other urvel was imported')\n")
     proc = urvel("run", str(tiny), "--out", str(tmp_path / "run"), "-q", cwd=tmp_path)
     assert proc.wait(timeout=120) == 0, proc.stderr.read()
     valid_run(tmp_path / "run", tmp_path)

@@ -30,7 +30,8 @@ class ScenarioError(UrvelError, ValueError):
 
 
 class RunError(UrvelError, RuntimeError):
-    """A run that could not finish: I/O, or a folder that cannot be written or used. Exit code 1."""
+    """A run or report that could not finish: I/O, a folder that cannot be written or used, a figure that
+    could not be drawn. Exit code 1."""
 
     exit_code = 1
 

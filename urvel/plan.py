@@ -105,14 +105,15 @@ class Plan:
     def __getattr__(self, attr: str) -> Any:
         """Only for what the instance lacks: an unpickled plan's scenario, unpickled when first read.
 
-        Python also lands here when a property raised AttributeError inside: that property is then read
-        again, so that its own error is raised, not "no attribute"."""
+        Python also lands here when a property's body raised AttributeError: that property is then run
+        a second time, so that its own error is raised, not "no attribute"."""
         if attr == "scenario" and self._PICKLED in self.__dict__:
             scenario = self.__dict__["scenario"] = pickle.loads(self.__dict__.pop(self._PICKLED))
             return scenario
-        descriptor = getattr(type(self), attr, None)
-        if hasattr(descriptor, "__get__"):
-            return descriptor.__get__(self, type(self))  # type: ignore[union-attr]
+        for klass in type(self).__mro__:
+            descriptor = klass.__dict__.get(attr)
+            if hasattr(type(descriptor), "__get__"):
+                return descriptor.__get__(self, type(self))  # type: ignore[union-attr]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {attr!r}")
 
 

@@ -27,6 +27,14 @@ def exit_code(signum: int | None) -> int:
     return 128 + (signum or signal.SIGINT)
 
 
+def signal_name(signum: int) -> str:
+    """``SIGKILL``; ``signal 40`` for one that has no name (the real-time signals)."""
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
 def raise_on_stop() -> None:
     """Make every stop signal raise Interrupted: the CLI's default, set first thing at start-up."""
 

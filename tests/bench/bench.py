@@ -64,15 +64,6 @@ TARGETS = {  # name: (what is compared, bound, "max" or "min")
 }
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
-
 def exercise_plan(overrides: list[str] = ()):
     scenario, _ = load(EXERCISE, list(overrides))
     return build_plan(scenario, str(EXERCISE), EXERCISE.parent)
@@ -89,27 +80,34 @@ class Floor:
         self.samples: list[float] = []
 
     def measure(self, repeats: int = 3) -> float:
-        model, data, tool, rf = self.model, self.data, self.tool, pin.LOCAL_WORLD_ALIGNED
+        """µs/step: the median of ``repeats`` passes over the configurations."""
+        us = statistics.median(self._passes(repeats))
+        self.samples.append(us)
+        return us
 
-        def loop():
+    def beside(self, fn, passes: int = 5) -> tuple[float, float]:
+        """Wall seconds of ``fn()``, and the floor [µs/step] of its moment: the median of ``passes``
+        passes just before it and as many just after. On this shared machine the floor moves by 2×
+        within a run, in bursts shorter than a pass or two: the median of ten leaves those out."""
+        before = self._passes(passes)
+        t0 = time.perf_counter()
+        fn()
+        seconds = time.perf_counter() - t0
+        us = statistics.median(before + self._passes(passes))
+        self.samples.append(us)
+        return seconds, us
+
+    def _passes(self, n: int) -> list[float]:
+        model, data, tool, rf = self.model, self.data, self.tool, pin.LOCAL_WORLD_ALIGNED
+        out = []
+        for _ in range(n):
+            t0 = time.perf_counter()
             for q in self.q:
                 pin.computeJointJacobians(model, data, q)
                 pin.updateFramePlacements(model, data)
                 pin.getFrameJacobian(model, data, tool, rf)
-
-        us = median_time(loop, repeats) / len(self.q) * 1e6
-        self.samples.append(us)
-        return us
-
-    def beside(self, fn) -> tuple[float, float]:
-        """Wall seconds of ``fn()``, and the floor [µs/step] measured just before and just after it (their
-        mean): on this shared machine the floor itself moves by 2× within a run, so each item is
-        compared with the floor of its own moment."""
-        before = self.measure(2)
-        t0 = time.perf_counter()
-        fn()
-        seconds = time.perf_counter() - t0
-        return seconds, (before + self.measure(2)) / 2
+            out.append((time.perf_counter() - t0) / len(self.q) * 1e6)
+        return out
 
     @property
     def us_per_step(self) -> float:
@@ -330,7 +328,7 @@ def main() -> None:
     table = Table(title=f"urvel bench: exercise scenario, {plan.n_steps} steps; {result['machine']['cpu']}")
     for col in ("item", "measured", "× floor", "target"):
         table.add_column(col, justify="left" if col in ("item", "target") else "right")
-    table.add_row("floor (Pinocchio)", f"{f:.2f} µs/step", "1.0", "")
+    table.add_row("floor (Pinocchio), median", f"{f:.2f} µs/step", "1.0", "each ratio: against its own")
     table.add_row(
         "single run",
         f"{runs['single']:.2f} µs/step",

@@ -18,7 +18,6 @@ from __future__ import annotations
 import atexit
 import os
 import select
-import signal
 import subprocess
 import sys
 import tempfile
@@ -27,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from urvel.recorders.frames import recv, send
+from urvel.signals import signal_name
 
 _F_SETPIPE_SZ = 1031  # Linux: a 1 MiB pipe, so that a chunk's frame rarely waits for the child to read
 _PIPE_BYTES = 1 << 20
@@ -35,6 +35,20 @@ ABORT_TIMEOUT_S = 30.0  # an abort waits this long for the child to drop its fil
 
 class WriterDied(Exception):
     """The child writer exited without replying; ``str`` says how (a signal, an exit code)."""
+
+
+# The child's command line. Not the working folder first on its sys.path, as `python -m` would put it:
+# run from the root of another urvel checkout, that checkout's package would be imported instead of
+# this one (PYTHONPATH names this one). -P (Python ≥ 3.11) leaves it out; 3.10 drops it by hand.
+_CHILD_MAIN = (
+    ["-P", "-m", "urvel.recorders.child"]
+    if sys.version_info >= (3, 11)
+    else [
+        "-c",
+        "import runpy, sys; del sys.path[0]; runpy.run_module('urvel.recorders.child', "
+        "run_name='__main__', alter_sys=True)",
+    ]
+)
 
 
 class WriterProcess:
@@ -56,19 +70,9 @@ class WriterProcess:
         # Its errors come back through the pipe; stderr holds only what it could not send (an import
         # that fails before it runs, an interpreter crash), kept for the one line of WriterDied.
         self._stderr = tempfile.TemporaryFile()
-        # -P: not the working folder first on its sys.path, where a folder named urvel (another clone)
-        # would be imported instead of this urvel (PYTHONPATH above names this one); Python ≥ 3.11.
-        safe_path = ["-P"] if sys.version_info >= (3, 11) else []
         try:
             self.proc = subprocess.Popen(
-                [
-                    sys.executable,
-                    *safe_path,
-                    "-m",
-                    "urvel.recorders.child",
-                    str(to_child_r),
-                    str(from_child_w),
-                ],
+                [sys.executable, *_CHILD_MAIN, str(to_child_r), str(from_child_w)],
                 pass_fds=(to_child_r, from_child_w),
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
@@ -113,7 +117,7 @@ class WriterProcess:
             self.proc.kill()
             return "did not answer and was stopped"
         if code < 0:
-            return f"was killed by {signal.Signals(-code).name}"
+            return f"was killed by {signal_name(-code)}"
         return f"exited with code {code}" + self._last_stderr_line()
 
     def _last_stderr_line(self) -> str:

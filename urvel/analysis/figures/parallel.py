@@ -26,6 +26,7 @@ from typing import Any, TypeVar
 
 from urvel.atomic import discard, temp_path
 from urvel.errors import RunError
+from urvel.signals import signal_name
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -113,16 +114,17 @@ def _reap(child: tuple[int, int, Path]) -> None:
     _, status = os.waitpid(pid, 0)
     if os.waitstatus_to_exitcode(status) == 0:
         return
-    kind, *rest = b"".join(chunks).decode(errors="replace").split("\0") or ["?"]
+    kind, *rest = b"".join(chunks).decode(errors="replace").split("\0")
     if kind == "OSError" and len(rest) == 3:
         raise OSError(int(rest[0]), rest[1], rest[2] or str(path))
     discard(temp_path(path))
-    what = f"{kind}: {' '.join(rest[0].split())}" if rest else f"its renderer ended with {_ending(status)}"
+    if rest:
+        what = ": ".join(filter(None, (kind, " ".join(rest[0].split()))))  # one line; `Kind` if no message
+    else:
+        code = os.waitstatus_to_exitcode(status)
+        what = (
+            f"its renderer was killed by {signal_name(-code)}"
+            if code < 0
+            else f"its renderer exited with {code}"
+        )
     raise RunError(f"{path}: the figure could not be drawn: {what}")
-
-
-def _ending(status: int) -> str:
-    code = os.waitstatus_to_exitcode(status)
-    if code >= 0:
-        return f"exit code {code}"
-    return f"signal {signal.Signals(-code).name}" if -code in signal.valid_signals() else f"signal {-code}"
