@@ -119,9 +119,10 @@ def sweep(
 
     from urvel.analysis.figures.base import warm_up
     from urvel.sweeps.cluster import scheduler_address
+    from urvel.sweeps.run import local_workers
 
-    if scheduler_address(scheduler) is None:  # the report's set-up overlaps the simulation (compiled,
-        warm_up()  # without the GIL, or on local workers); not the connection to a remote scheduler
+    if scheduler_address(scheduler) is None and local_workers(jobs) > 1:
+        warm_up()  # the report's set-up overlaps the local workers' simulation (see warm_up)
     with signals.deferred() as stop:
         interrupted = run_sweep(
             plan, out_dir, Outputs(mcap=record, rrd=record), jobs, not quiet, scheduler, resume, rows

@@ -80,6 +80,11 @@ def remove_stale(folder: Path, labels: list[str]) -> tuple[list[str], list[str]]
     return removed, kept
 
 
+def local_workers(jobs: int | None) -> int:
+    """The local Dask workers that ``--jobs`` asks for (default: the cores); 1 runs the variants here."""
+    return max(1, jobs or os.cpu_count() or 1)
+
+
 def run_sweep(
     sweep: Sweep,
     out_dir: Path,
@@ -219,7 +224,7 @@ def _run(
             start(f"{workers} Dask worker thread(s) at {client.scheduler.address}")
             ship = not (outputs.mcap or outputs.rrd)
             return run_on(client, sweep, parts, out_dirs, outputs, state.on_batch, ship)
-        jobs = max(1, jobs or os.cpu_count() or 1)
+        jobs = local_workers(jobs)
         parts = [[todo[k] for k in part] for part in batches(plans, outputs, jobs)]
         workers = min(jobs, len(parts))
         if workers == 1:

@@ -61,8 +61,10 @@ def plt():
 def warm_up() -> None:
     """Import matplotlib and draw a first, throw-away figure (fonts, mathtext) in a background thread.
 
-    A sweep starts it before its simulation, which runs in compiled code without the GIL, so that this
-    work (about a second) overlaps it instead of delaying the report; ``plt()`` waits for it. It draws
+    A sweep whose variants run on local Dask workers starts it before the simulation, so that this work
+    (about a second) overlaps it instead of delaying the report; ``plt()`` waits for it. Not when they
+    run in this process: the loop holds the GIL for most of each step, so the two would take turns,
+    and a 32-variant `--jobs 1` sweep took longer with it (20.2 s against 19.2 s, median of 5). It draws
     nothing that is kept, so the figures are the same bytes with or without it. Not a daemon: a sweep
     that ends early (bad law, interrupted) waits for it at exit, as a daemon thread still inside
     matplotlib's C code when the interpreter shuts down can abort the process."""
