@@ -130,6 +130,8 @@ def test_a_child_that_fails_or_dies_is_one_runerror_line_naming_its_figure(tmp_p
     with pytest.raises(RunError, match=r"metrics\.png: the figure could not be drawn: .* killed by SIGKILL$"):
         fails(lambda: os.kill(os.getpid(), signal.SIGKILL))
     rt = signal.SIGRTMIN + 6  # a real-time signal: it ends a process, and has no name
-    with pytest.raises(RunError, match=rf"metrics\.png: the figure could not be drawn: .* killed by signal {rt}$"):
+    with pytest.raises(
+        RunError, match=rf"metrics\.png: the figure could not be drawn: .* killed by signal {rt}$"
+    ):
         fails(lambda: os.kill(os.getpid(), rt))
     assert os.listdir(tmp_path) == []

@@ -2,9 +2,11 @@
 
 The machine is shared and noisy, so each figure is the median of several repeats and is shown as a ratio
 to the floor measured in this process, in this run: ratios are stable where absolute times are not. The
-floor itself moves (by 2× within a run on a busy 2-core VM), so each timed run of the loop (single, the
-sweeps) is paired with the floor measured just before and after it, and its ratio is the median of
-those pairs.
+floor is measured just before and after every timed run of the loop (single, the sweeps: Floor.beside)
+and the ratios use the median of all those samples. On the 2-core VM the floor is bimodal (about 3 or
+about 5 µs a step, switching within seconds); ratios to the floor beside each run were no steadier
+(the CLI sweep's ranged 4.3–5.9× over five runs, against 3.7–4.3× to the median), so each run's own
+floor is only written to bench.json.
 
     floor       computeJointJacobians + updateFramePlacements + getFrameJacobian(LOCAL_WORLD_ALIGNED) on
                 the exercise run's own configurations, in µs/step
@@ -117,7 +119,7 @@ class Floor:
 def bench_runs(plan, tmp: Path, floor: Floor, repeats: int) -> dict:
     """µs/step of the exercise, as `urvel run` does it, without and with the recorders; interleaved, so
     that a busy moment of the shared machine hits both alike, and each unrecorded run beside a floor
-    measurement. The child writer is warm, as a CLI run's is once its plan is built (it is started
+    measurement (its ratio to that floor is kept for bench.json). The child writer is warm, as a CLI run's is once its plan is built (it is started
     first: urvel.recorders.process)."""
     times: dict[str, list[float]] = {"single": [], "recorded": [], "floor": []}
     for _ in range(repeats):
@@ -290,11 +292,11 @@ def main() -> None:
     run_steps = len(SWEEP_LAMBDAS) * plan.n_steps
     sweep_us = sweep_1["seconds"] / run_steps * 1e6
     cli_sweep_us = cli_sweep["total_s"] / run_steps * 1e6
-    ratios = {  # each item against the floor measured beside it (Floor.beside), the median of the pairs
-        "single": runs["single_over_floor"],
+    ratios = {  # against the median floor (see the module docstring); each run's own floor: paired_ratios
+        "single": runs["single"] / f,
         "recorded": runs["recorded_over_single"],
-        "sweep": _per_run_step_over_floor(sweep_1["pairs"], run_steps),
-        "cli_sweep": _per_run_step_over_floor([(w, fl) for w, _, fl in cli_sweep["runs"]], run_steps),
+        "sweep": sweep_us / f,
+        "cli_sweep": cli_sweep_us / f,
         "events": events["unrecorded"]["ratio"],
         "events_recorded": events["recorded"]["ratio"],
         "help": help_s["help_over_bare_s"],
@@ -321,6 +323,11 @@ def main() -> None:
         startup=startup,
         peers=peer_rows,
         ratios=ratios,
+        paired_ratios={
+            "single": runs["single_over_floor"],
+            "sweep": _per_run_step_over_floor(sweep_1["pairs"], run_steps),
+            "cli_sweep": _per_run_step_over_floor([(w, fl) for w, _, fl in cli_sweep["runs"]], run_steps),
+        },
         targets={k: verdict(k, v) for k, v in ratios.items()},
     )
     args.out.write_text(json.dumps(result, indent=2, default=str) + "\n")
@@ -328,7 +335,7 @@ def main() -> None:
     table = Table(title=f"urvel bench: exercise scenario, {plan.n_steps} steps; {result['machine']['cpu']}")
     for col in ("item", "measured", "× floor", "target"):
         table.add_column(col, justify="left" if col in ("item", "target") else "right")
-    table.add_row("floor (Pinocchio), median", f"{f:.2f} µs/step", "1.0", "each ratio: against its own")
+    table.add_row("floor (Pinocchio), median", f"{f:.2f} µs/step", "1.0", "")
     table.add_row(
         "single run",
         f"{runs['single']:.2f} µs/step",
