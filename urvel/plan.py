@@ -110,10 +110,9 @@ class Plan:
         if attr == "scenario" and self._PICKLED in self.__dict__:
             scenario = self.__dict__["scenario"] = pickle.loads(self.__dict__.pop(self._PICKLED))
             return scenario
-        for klass in type(self).__mro__:
-            descriptor = klass.__dict__.get(attr)
-            if hasattr(type(descriptor), "__get__"):
-                return descriptor.__get__(self, type(self))  # type: ignore[union-attr]
+        descriptor = next((k.__dict__[attr] for k in type(self).__mro__ if attr in k.__dict__), None)
+        if hasattr(type(descriptor), "__get__"):
+            return descriptor.__get__(self, type(self))  # type: ignore[union-attr]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {attr!r}")
 
 
@@ -189,11 +188,8 @@ def _check_speeds(v_max: np.ndarray, robot: Robot, given: bool, file: str) -> No
     """Every joint needs a finite, positive speed limit: the clip and the scaling divide by it."""
     for i in np.flatnonzero(~np.isfinite(v_max) | (v_max <= 0))[:1]:
         where = "" if given else " in the URDF: give one here"
-        raise ScenarioError(
-            file,
-            "robot.joint_velocity_limit",
-            f"joint {i + 1} ({robot.joint_names[i]}) has no usable speed limit ({v_max[i]}){where}",
-        )
+        what = f"joint {i + 1} ({robot.joint_names[i]}) has no usable speed limit ({v_max[i]}){where}"
+        raise ScenarioError(file, "robot.joint_velocity_limit", what)
 
 
 def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Path(".")) -> Plan:
@@ -259,15 +255,12 @@ def build_plan(scenario: Scenario, file: str = "<scenario>", base_dir: Path = Pa
         q_lower = _joints(spec.joint_position_limits.lower, nv, file, "robot.joint_position_limits.lower")
         q_upper = _joints(spec.joint_position_limits.upper, nv, file, "robot.joint_position_limits.upper")
         if np.any(q_lower >= q_upper):
-            raise ScenarioError(
-                file, "robot.joint_position_limits", "every lower limit must be below its upper"
-            )
+            what = "every lower limit must be below its upper"
+            raise ScenarioError(file, "robot.joint_position_limits", what)
     _check_speeds(v_max, robot, spec.joint_velocity_limit is not None, file)
-    q_reset = (
-        np.zeros(nv)
-        if c.reset_configuration is None
-        else _joints(c.reset_configuration, nv, file, "controller.reset_configuration")
-    )
+    q_reset = np.zeros(nv)
+    if c.reset_configuration is not None:
+        q_reset = _joints(c.reset_configuration, nv, file, "controller.reset_configuration")
     for name, q, is_singular in zip(names, joints, singular, strict=True):
         if q is not None:
             key = f"singular.{name}" if is_singular else f"targets.{name}.joints"
