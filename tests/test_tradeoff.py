@@ -4,12 +4,13 @@ whose command stays within the limit picked, checked against each variant's seri
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 from helpers import invoke
 from test_report import png_size
 
 from urvel.analysis.figures import SIZES
-from urvel.analysis.figures.tradeoff import curves, smallest_within
+from urvel.analysis.figures.tradeoff import LABEL_GAP, curves, labelled, smallest_within
 from urvel.analysis.study import load_study
 
 SCENARIO = """
@@ -85,3 +86,25 @@ def test_the_ringed_lambda_is_the_smallest_within_the_limit_by_the_series(swept)
     best = smallest_within(points, 0.7)
     assert best is not None and 0 < best  # the sweep has both kinds
     assert best == next(i for i, u in enumerate(peaks) if u <= 0.7)
+
+
+def test_lambda_labels_leave_out_only_points_whose_label_would_overlap_one():
+    """Of 32 points crowded as a λ sweep's are, the ends and the ringed one are labelled; no two labels
+    share a spot (within the gap on both log axes) unless one was asked for; and every point left out
+    would have shared one."""
+    rng = np.random.default_rng(4)
+    u = np.concatenate([[1.2e4], 0.7 + 0.05 * rng.random(31)])
+    err = np.sort(10 ** rng.uniform(-4.5, -1.5, 32))[::-1]
+    keep = (0, 31, 17)
+    shown = labelled(u, err, keep)
+    x, y = np.log10(u), np.log10(err)
+    gap_x, gap_y = LABEL_GAP[0] * max(np.ptp(x), 1.0), LABEL_GAP[1] * max(np.ptp(y), 1.0)
+
+    def apart(i, j):
+        return abs(x[i] - x[j]) >= gap_x or abs(y[i] - y[j]) >= gap_y
+
+    assert set(keep) <= set(shown) and shown == sorted(shown)
+    free = [i for i in shown if i not in keep]
+    assert all(apart(i, j) for i in free for j in shown if j != i)
+    assert all(not all(apart(i, j) for j in shown) for i in set(range(32)) - set(shown))
+    assert 8 < len(shown) < 32  # some left out, most kept

@@ -53,8 +53,28 @@ def smallest_within(points: list[tuple[float, float, float]], limit_rad_s: float
     return next((i for i, (_, _, u) in enumerate(points) if u <= limit_rad_s), None)
 
 
+LABEL_GAP = (0.12, 0.035)  # a label's width and height as shares of a log axis' span (at 8 pt on 9 × 6 in)
+
+
+def labelled(u: np.ndarray, err: np.ndarray, keep: tuple[int | None, ...] = ()) -> list[int]:
+    """The points that get a λ label, in order: those in ``keep``, then every other point whose label
+    would not sit on one already placed (within LABEL_GAP of the log axes' spans in both directions), so
+    that 30 λ crowded against the limit stay readable. Positive u and err (log-log axes)."""
+    x, y = np.log10(u), np.log10(err)
+    gap_x = LABEL_GAP[0] * max(float(np.ptp(x)), 1.0)
+    gap_y = LABEL_GAP[1] * max(float(np.ptp(y)), 1.0)
+    placed: list[int] = []
+    for i in [*dict.fromkeys(k for k in keep if k is not None), *range(len(x))]:
+        if i in placed:
+            continue
+        if i in keep or all(abs(x[i] - x[j]) >= gap_x or abs(y[i] - y[j]) >= gap_y for j in placed):
+            placed.append(i)
+    return sorted(placed)
+
+
 TRADEOFF = ("tradeoff.png", "Trade-off over λ near the singular configuration",
-            "One point per λ, for the segment into each singular configuration: the position error left "
+            "One point per λ (labelled where the label covers no other), for the segment into each singular "
+            "configuration: the position error left "
             "at its end against the peak command max_i |u_i| it asked for (before the limit; log-log). "
             "Ringed: the smallest λ whose command stays under the limit (dashed) on every joint.")  # fmt: skip
 
@@ -69,9 +89,11 @@ def tradeoff_figure(study: Study, found: dict[str, list[tuple[float, float, floa
     for (target, points), color in zip(found.items(), colors(len(found)), strict=True):
         lam, err, u = (np.array(v) for v in zip(*points, strict=True))
         ax.plot(u, err, "o-", color=color, lw=1.2, ms=5, label=f"into {target}")
-        for x, y, value in zip(u, err, lam, strict=True):
-            ax.annotate(f"λ={value:g}", (x, y), xytext=(4, 4), textcoords="offset points", fontsize=8)
         best = smallest_within(points, limit)
+        for i in labelled(u, err, keep=(0, len(lam) - 1, best)):
+            ax.annotate(
+                f"λ={lam[i]:g}", (u[i], err[i]), xytext=(4, 4), textcoords="offset points", fontsize=8
+            )
         if best is not None:
             ax.plot(u[best], err[best], "o", ms=13, mfc="none", mec="k", mew=1.5)
             notes.append(f"{target}: λ = {lam[best]:g}")
