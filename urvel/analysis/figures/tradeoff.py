@@ -59,8 +59,8 @@ LABEL_GAP = (0.12, 0.035)  # a label's width and height as shares of a log axis'
 def labelled(u: np.ndarray, err: np.ndarray, keep: tuple[int | None, ...] = ()) -> list[int]:
     """The points that get a λ label, in order: those in ``keep``, then every other point whose label
     would not sit on one already placed (within LABEL_GAP of the log axes' spans in both directions), so
-    that 30 λ crowded against the limit stay readable. Positive u and err (log-log axes)."""
-    x, y = np.log10(u), np.log10(err)
+    that 30 λ crowded against the limit stay readable. On log-log axes: a zero counts as 1e-300."""
+    x, y = np.log10(np.maximum(u, 1e-300)), np.log10(np.maximum(err, 1e-300))
     gap_x = LABEL_GAP[0] * max(float(np.ptp(x)), 1.0)
     gap_y = LABEL_GAP[1] * max(float(np.ptp(y)), 1.0)
     placed: list[int] = []
