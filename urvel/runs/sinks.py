@@ -5,9 +5,8 @@ summary.json and series.npz fold each chunk in the loop's own thread, between tw
 turns on the GIL (measured against the bare loop). run.mcap and run.rrd are written by a child
 process (urvel.recorders.process), fed by a thread of its own (urvel.runs.feed) while the loop steps
 on: the loop does not wait on the child's uneven work, and shares the GIL only with that thread's
-pickling. ``close`` finishes every file of
-every run; after any failure ``abort`` drops them all, and the run folder's temp sibling is removed
-(urvel.runs.folders).
+pickling. ``close`` finishes every file of every run; after any failure ``abort`` drops them all, and
+the run folder's temp sibling is removed (urvel.runs.folders).
 """
 
 from __future__ import annotations
@@ -92,10 +91,10 @@ class Sinks:
                 write_scenario(p, r.tmp / "scenario.yaml")
                 s.close(final)
                 results.append(s.result(final))
-            # Only a plan that changed since open (a live session's) is sent again: unpickling a long
-            # schedule twice cost a child 50 ms.
-            changed = [p if p is not q else None for p, q in zip(plans, self.opened, strict=True)]
-            if self.feed is not None:  # it worked through its queue meanwhile
+            if self.feed is not None:
+                # Only a plan that changed since open (a live session's) is sent again: unpickling a
+                # long schedule twice cost a child 50 ms.
+                changed = [p if p is not q else None for p, q in zip(plans, self.opened, strict=True)]
                 self.feed.finish("close", changed, list(finals))
                 self.feed = None
         except OSError as exc:
